@@ -1,0 +1,21 @@
+"""The lecture environments: a pure ``*_model`` builder and a thin Env class per file."""
+
+from rl_envs.envs.base import TabularEnv
+from rl_envs.envs.cliff_room import CliffRoomEnv, cliff_room_model
+from rl_envs.envs.grid import GridLayout
+from rl_envs.envs.gridworld import GridWorldEnv, gridworld_model
+from rl_envs.envs.recycling_robot import RecyclingRobotEnv, recycling_robot_model
+from rl_envs.envs.robot_room import RobotRoomEnv, robot_room_model
+
+__all__ = [
+    "CliffRoomEnv",
+    "GridLayout",
+    "GridWorldEnv",
+    "RecyclingRobotEnv",
+    "RobotRoomEnv",
+    "TabularEnv",
+    "cliff_room_model",
+    "gridworld_model",
+    "recycling_robot_model",
+    "robot_room_model",
+]

@@ -1,0 +1,140 @@
+"""The thin environment every tabular model is sampled through."""
+
+from __future__ import annotations
+
+import operator
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import InvalidAction
+from numpy.typing import ArrayLike, NDArray
+
+from rl_envs.envs.grid import GridLayout
+from rl_envs.model import TabularModel
+
+
+class TabularEnv(gym.Env[int, int]):
+    """A gymnasium env whose ``reset`` and ``step`` sample a :class:`TabularModel`.
+
+    Subclasses build the model (with a pure ``*_model`` function) and a :class:`GridLayout`
+    for rendering and :meth:`to_grid`; this class does the sampling. ``step`` draws one
+    uniform number from ``self.np_random`` and looks it up in precomputed cumulative
+    successor rows, so the dynamics the solvers read are exactly the dynamics sampled.
+
+    Attributes:
+        model: the exact :class:`TabularModel` (through wrappers: ``env.unwrapped.model``).
+        gamma: the textbook discount of the task.
+        layout: the :class:`GridLayout` of the picture.
+
+    ``info`` holds ``prob`` (the probability of the transition or start state just
+    sampled) and ``action_mask`` (the actions available in the new state, as in Taxi).
+    An action outside ``Discrete(A)`` raises :class:`gymnasium.error.InvalidAction`.
+    An available-action mask is advice: an action outside it does what ``model.P`` says.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    #: Textbook and lecture this env comes from (shown by ``rlbasics envs``).
+    source: ClassVar[str] = ""
+    #: One symbol per action, for policies printed as text.
+    action_symbols: ClassVar[str] = ""
+    #: Colours of cell characters in ``rgb_array`` frames.
+    colors: ClassVar[dict[str, tuple[int, int, int]]] = {}
+
+    def __init__(self, model: TabularModel, layout: GridLayout, *, gamma: float,
+                 render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        if layout.n_states != model.n_states:
+            raise ValueError(f"layout has {layout.n_states} cells for {model.n_states} states")
+        self.model = model
+        self.layout = layout
+        self.gamma = float(gamma)
+        self.render_mode = render_mode
+        self.observation_space = spaces.Discrete(model.n_states)
+        self.action_space = spaces.Discrete(model.n_actions)
+        self._n_actions = model.n_actions
+        self._prepare_sampler(model)
+        self.s = int(np.flatnonzero(model.initial)[0])
+
+    def _prepare_sampler(self, model: TabularModel) -> None:
+        # Each (s, a) row keeps only its K most likely successors (K = the largest number
+        # of successors of any row), sorted, with a cumulative distribution to search.
+        P = model.P
+        K = int((P > 0).sum(axis=2).max())
+        order = np.argsort(-P, axis=2, kind="stable")[:, :, :K]
+        prob = np.take_along_axis(P, order, axis=2)
+        cdf = np.cumsum(prob, axis=2)
+        # from the last positive entry on, the cdf is exactly 1: rounding can never make a
+        # draw u < 1 fall past it onto a zero-probability successor
+        last = (prob > 0).sum(axis=2, keepdims=True) - 1
+        cdf[np.arange(K)[None, None, :] >= last] = 1.0
+        self._cdf = cdf
+        self._next = order
+        self._prob = prob
+        self._rew = np.take_along_axis(model.R, order, axis=2)
+        self._terminal = model.terminal
+        self._masks = model.action_mask
+        init = np.flatnonzero(model.initial)
+        self._init_states = init
+        self._init_cdf = np.cumsum(model.initial[init])
+        self._init_cdf[-1] = 1.0
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[int, dict[str, Any]]:
+        super().reset(seed=seed)
+        i = int(np.searchsorted(self._init_cdf, self.np_random.random(), side="right"))
+        self.s = int(self._init_states[i])
+        return self.s, {"prob": float(self.model.initial[self.s]),
+                        "action_mask": self._masks[self.s]}
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        try:
+            a = operator.index(action)
+        except TypeError:
+            raise InvalidAction(
+                f"action must be an integer in 0..{self._n_actions - 1}, got {action!r}"
+            ) from None
+        if not 0 <= a < self._n_actions:
+            raise InvalidAction(f"action must be in 0..{self._n_actions - 1}, got {a}")
+        s = self.s
+        k = int(np.searchsorted(self._cdf[s, a], self.np_random.random(), side="right"))
+        t = int(self._next[s, a, k])
+        self.s = t
+        info = {"prob": float(self._prob[s, a, k]), "action_mask": self._masks[t]}
+        return t, float(self._rew[s, a, k]), bool(self._terminal[t]), False, info
+
+    def render(self) -> str | NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='ansi' or "
+                "'rgb_array' to gymnasium.make."
+            )
+            return None
+        if self.render_mode == "ansi":
+            return self.layout.render_ansi(self.s)
+        return self.layout.render_rgb(self.s, self.colors)
+
+    # ------------------------------------------------------------------ extras
+    def action_masks(self) -> NDArray[np.bool_]:
+        """Available actions in the current state (sb3-contrib's MaskablePPO reads this)."""
+        return self._masks[self.s]
+
+    def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
+        """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""
+        return self.layout.to_grid(values)
+
+
+def check_range(name: str, value: float, low: float, high: float) -> float:
+    """Validate a probability-like constructor argument, naming it in the error."""
+    value = float(value)
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
+    return value

@@ -1,0 +1,133 @@
+"""The 12-position room with red penalty cells from the TUM lecture (deck 001)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from rl_envs.envs.base import TabularEnv
+from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
+from rl_envs.model import TabularModel
+
+#: A reconstruction of the deck's lost figure; see :class:`CliffRoomEnv`.
+CLIFF_ROOM_DESC = (
+    "#...",
+    "..R.",
+    ".#R.",
+    "S##G",
+)
+_ALLOWED = ".#SGR"
+
+
+def cliff_room_model(
+    desc: Sequence[str] = CLIFF_ROOM_DESC,
+    *,
+    step_reward: float = -1.0,
+    red_reward: float = -2.0,
+) -> TabularModel:
+    """The exact model of a room with deterministic moves.
+
+    A move pays for the cell it ends in: ``red_reward`` for a red cell ``R``, ``step_reward``
+    for any other (``.``, ``S``, ``G``). A move into a wall or off the grid stays, and pays
+    for the cell it stays in. Goal cells ``G`` are absorbing and end the episode.
+    """
+    layout = GridLayout.parse(desc, allowed=_ALLOWED)
+    n_start, n_goal = len(layout.states_with("S")), len(layout.states_with("G"))
+    if n_start != 1 or n_goal < 1:
+        raise ValueError(
+            f"desc must have exactly one start 'S' and at least one goal 'G'; "
+            f"got {n_start} 'S' and {n_goal} 'G'"
+        )
+    S = layout.n_states
+    nxt, _ = layout.moves()
+    cost = np.where(layout.chars == "R", float(red_reward), float(step_reward))
+    P = np.zeros((S, 4, S))
+    R = np.zeros((S, 4, S))
+    s_idx, a_idx = np.indices(nxt.shape)
+    P[s_idx, a_idx, nxt] = 1.0
+    R[s_idx, a_idx, nxt] = cost[nxt]
+    terminal = layout.chars == "G"
+    P[terminal] = 0.0
+    P[terminal, :, terminal] = 1.0
+    R[terminal] = 0.0
+    initial = (layout.chars == "S").astype(float)
+    return TabularModel(P=P, R=R, terminal=terminal, initial=initial, action_names=ACTION_NAMES)
+
+
+class CliffRoomEnv(TabularEnv):
+    """A room of 12 positions with red cells that cost double (TUM lecture 11, section 2).
+
+    ## Description
+    Deterministic moves up, right, down, left in a room with walls. Moving into a normal
+    (grey) cell or the goal (green) costs 1, moving into a red cell costs 2; hitting a wall
+    means no movement and pays for the cell the agent stays in. The agent always starts in
+    x0 (``S``); x11 (``G``) is absorbing. The deck evaluates the uniform random policy π1
+    by the linear Bellman system and iteratively (γ = 1), improves it greedily to π2, and
+    tabulates Q^π2.
+
+    The deck's figure is lost. The default room is the layout found by searching all rooms
+    of up to 20 cells with 12 positions for one that reproduces every number the deck
+    prints, and it does so exactly (``tests/test_cliff_room_deck001.py``):
+    V^π1(x0) = -126.5, V^π1(x1) = -122.5, V^π1(x10) = -52, and the Q^π2 rows
+    x0 = (-9, -10, -10, -10), x1 = (-8, -9, -10, -9), x10 = (-3, -4, -1, -2) in the deck's
+    order (up, left, down, right), where π2 is greedy with respect to V^π1. It also fits the
+    deck's Bellman equations: x0 is walled on three sides, x1 on two, and x10 neighbours
+    red x9, x7, the goal and a wall::
+
+        # . . .        deck labels: x0 = S (state 10), x1 = state 7, x10 = state 9,
+        . . R .                     x11 = G (state 11), x9 = state 8 (red), x7 = state 6
+        . # R .
+        S # # G
+
+    The deck's equation for x10 writes the move into x11 as paying 0, but its own values
+    (and its rule "-1 when moving to a grey or green state") need -1: we follow the
+    values. Any rectangular ``desc`` works, from two cells to very large rooms.
+
+    ## Action Space
+    ``Discrete(4)``: 0 = up, 1 = right, 2 = down, 3 = left (the deck lists ↑ ← ↓ →).
+
+    ## Observation Space
+    ``Discrete(12)`` for the default room: the free cells numbered row-major from the
+    top-left; in general ``Discrete(number of non-wall cells)``.
+
+    ## Rewards
+    ``step_reward`` (-1) for a move that ends in a normal, start or goal cell;
+    ``red_reward`` (-2) for one that ends in a red cell.
+
+    ## Starting State
+    Always the start cell ``S`` (the deck's x0).
+
+    ## Episode End
+    Terminates on entering a goal ``G``. ``gymnasium.make`` truncates after 200 steps.
+
+    ## Arguments
+    ``desc``, ``step_reward=-1``, ``red_reward=-2``, ``gamma=1.0``, ``render_mode``.
+
+    ## References
+    Technical University of Munich, "Artificial Intelligence in Automotive Technology",
+    lecture 11 "Reinforcement Learning" (deck 001), sections 2.1 ("Example: Grid World") and
+    2.2 (value function, policy improvement, action-value function). Sutton & Barto (2018),
+    sections 4.1–4.3, for policy evaluation and improvement.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    source = "TUM lecture 11 (deck 001), sections 2.1-2.2, 12-position grid world"
+    action_symbols = ARROWS
+    colors = {".": (200, 200, 200), "S": (220, 220, 160), "G": (120, 200, 120),
+              "R": (220, 110, 110)}
+
+    def __init__(
+        self,
+        desc: Sequence[str] = CLIFF_ROOM_DESC,
+        *,
+        step_reward: float = -1.0,
+        red_reward: float = -2.0,
+        gamma: float = 1.0,
+        render_mode: str | None = None,
+    ) -> None:
+        model = cliff_room_model(desc, step_reward=step_reward, red_reward=red_reward)
+        super().__init__(model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma,
+                         render_mode=render_mode)

@@ -1,0 +1,26 @@
+"""Registration of the ``RLBasics/`` namespace with gymnasium (idempotent)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+NAMESPACE = "RLBasics"
+
+#: id -> (entry point, max_episode_steps). Continuing tasks are truncated so that
+#: learners which bootstrap on truncation learn the discounted infinite-horizon values.
+_ENVS: dict[str, tuple[str, int]] = {
+    f"{NAMESPACE}/GridWorld-v0": ("rl_envs.envs.gridworld:GridWorldEnv", 100),
+    f"{NAMESPACE}/RobotRoom-v0": ("rl_envs.envs.robot_room:RobotRoomEnv", 100),
+    f"{NAMESPACE}/CliffRoom-v0": ("rl_envs.envs.cliff_room:CliffRoomEnv", 200),
+    f"{NAMESPACE}/RecyclingRobot-v0": ("rl_envs.envs.recycling_robot:RecyclingRobotEnv", 100),
+}
+
+#: Every id this package registers.
+ENV_IDS: tuple[str, ...] = tuple(_ENVS)
+
+
+def register_envs() -> None:
+    """Register every ``RLBasics/`` environment; safe to call any number of times."""
+    for env_id, (entry_point, max_steps) in _ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)

@@ -1,0 +1,31 @@
+"""Exact solvers: the ground truth every learner in this project is judged against."""
+
+from rl_envs.solvers.tabular import (
+    TIE_ATOL,
+    ConvergenceError,
+    ImproperPolicyError,
+    Solution,
+    action_values,
+    greedy_policy,
+    optimal_actions,
+    policy_evaluation,
+    policy_iteration,
+    policy_matrix,
+    q_value_iteration,
+    value_iteration,
+)
+
+__all__ = [
+    "TIE_ATOL",
+    "ConvergenceError",
+    "ImproperPolicyError",
+    "Solution",
+    "action_values",
+    "greedy_policy",
+    "optimal_actions",
+    "policy_evaluation",
+    "policy_iteration",
+    "policy_matrix",
+    "q_value_iteration",
+    "value_iteration",
+]

@@ -1,0 +1,426 @@
+"""Exact dynamic programming on a :class:`~rl_envs.model.TabularModel`.
+
+Pure functions: a model and keyword parameters in, arrays or a frozen :class:`Solution` out.
+No loop runs over states; every sweep is one array expression, in the notation of Sutton &
+Barto (2018), chapter 4:
+
+    q(s, a) = r(s, a) + γ Σ_t P(t | s, a) v(t)          (action_values)
+    v_π     = r_π + γ P_π v_π                            (policy_evaluation)
+    v_{k+1}(s) = max_{a ∈ A(s)} q_k(s, a)               (value_iteration)
+
+Unavailable actions (``model.action_mask``) never enter a max, an argmax or a policy; in
+returned ``Q`` arrays they are ``-inf``. Terminal states have value 0, and so have all their
+actions.
+
+γ = 1 is allowed for episodic models (the stochastic-shortest-path setting). A policy that
+never reaches a terminal state from some state has no finite undiscounted value; asking for
+it raises :class:`ImproperPolicyError` naming the states, instead of returning the garbage of
+a singular solve or iterating forever.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse
+import scipy.sparse.csgraph
+from numpy.typing import ArrayLike, NDArray
+
+from rl_envs.model import ROW_SUM_ATOL, TabularModel
+
+__all__ = [
+    "ConvergenceError",
+    "ImproperPolicyError",
+    "Solution",
+    "action_values",
+    "greedy_policy",
+    "optimal_actions",
+    "policy_evaluation",
+    "policy_iteration",
+    "policy_matrix",
+    "q_value_iteration",
+    "value_iteration",
+]
+
+#: Two action values closer than this are a tie (greedy policies and optimal-action sets).
+TIE_ATOL = 1e-9
+
+
+class ImproperPolicyError(ValueError):
+    """Under γ = 1, a policy does not reach a terminal state from some states."""
+
+
+class ConvergenceError(RuntimeError):
+    """An iterative solver reached ``max_iterations`` without meeting its tolerance."""
+
+
+@dataclass(frozen=True)
+class Solution:
+    """Result of a control solver.
+
+    Attributes:
+        V: ``(S,)`` optimal state values.
+        Q: ``(S, A)`` optimal action values; ``-inf`` for unavailable actions.
+        policy: ``(S,)`` a deterministic optimal policy (lowest action index among ties).
+        iterations: sweeps (value iteration) or improvement steps (policy iteration).
+        gamma: the discount the solution is for.
+    """
+
+    V: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    policy: NDArray[np.int64]
+    iterations: int
+    gamma: float
+
+    def __post_init__(self) -> None:
+        for arr in (self.V, self.Q, self.policy):
+            arr.setflags(write=False)
+
+    @property
+    def optimal_actions(self) -> NDArray[np.bool_]:
+        """``(S, A)`` bool: every action within :data:`TIE_ATOL` of the best."""
+        return optimal_actions(self.Q)
+
+
+# ---------------------------------------------------------------------------- checks
+def _check_gamma(gamma: float) -> float:
+    gamma = float(gamma)
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+    return gamma
+
+
+def _check_positive(name: str, value: float) -> float:
+    value = float(value)
+    if not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value}")
+    return value
+
+
+def _check_iterations(max_iterations: int) -> int:
+    if int(max_iterations) != max_iterations or max_iterations < 1:
+        raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
+    return int(max_iterations)
+
+
+def policy_matrix(model: TabularModel, policy: ArrayLike) -> NDArray[np.float64]:
+    """Return ``policy`` as an ``(S, A)`` matrix of probabilities, validated against ``model``.
+
+    ``policy`` is either ``(S,)`` action indices or ``(S, A)`` probabilities. Rows must be
+    distributions that put no probability on unavailable actions; rows of terminal states
+    are not checked (no action is taken there).
+    """
+    S, A = model.n_states, model.n_actions
+    pol = np.asarray(policy)
+    live = ~model.terminal
+    if pol.shape == (S,):
+        if not np.issubdtype(pol.dtype, np.integer):
+            raise TypeError(f"a policy of shape ({S},) must hold action indices, got {pol.dtype}")
+        bad = live & ((pol < 0) | (pol >= A))
+        if bad.any():
+            s = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"policy[{s}] = {pol[s]} is not an action in 0..{A - 1}")
+        pol = np.where(live, pol, 0)
+        pi = np.zeros((S, A))
+        pi[np.arange(S), pol] = 1.0
+    elif pol.shape == (S, A):
+        pi = pol.astype(np.float64)
+        if not np.isfinite(pi[live]).all() or (pi[live] < 0).any():
+            s = int(np.flatnonzero(live & ((pi < 0) | ~np.isfinite(pi)).any(1))[0])
+            raise ValueError(f"policy[{s}] = {pi[s]} has a negative or non-finite probability")
+        sums = pi.sum(axis=1)
+        bad = live & (np.abs(sums - 1.0) > ROW_SUM_ATOL)
+        if bad.any():
+            s = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"policy[{s}] sums to {sums[s]!r}, not 1")
+    else:
+        raise ValueError(f"policy must have shape ({S},) or ({S}, {A}), got {pol.shape}")
+    off = live[:, None] & ~model.action_mask & (pi > 0)
+    if off.any():
+        s, a = (int(i) for i in np.argwhere(off)[0])
+        raise ValueError(f"policy takes action {a} in state {s}, where it is not available")
+    pi[model.terminal] = model.action_mask[model.terminal] / np.maximum(
+        model.action_mask[model.terminal].sum(1, keepdims=True), 1)
+    return pi
+
+
+def _improper_states(P_pi: NDArray[np.float64], terminal: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """States from which the chain ``P_pi`` never reaches a terminal state.
+
+    A finite chain is absorbed with probability 1 from ``s`` iff a terminal state is reachable
+    from every state reachable from ``s``; we check the simpler necessary-and-sufficient
+    condition on the whole chain: every state can reach a terminal one. One breadth-first
+    search on the reversed graph, from a virtual node linked to all terminal states.
+    """
+    S = P_pi.shape[0]
+    rows, cols = np.nonzero(P_pi > 0)
+    # reversed edges t -> s, plus virtual node S -> every terminal state
+    src = np.concatenate([cols, np.full(int(terminal.sum()), S)])
+    dst = np.concatenate([rows, np.flatnonzero(terminal)])
+    graph = scipy.sparse.csr_array((np.ones(src.size), (src, dst)), shape=(S + 1, S + 1))
+    reached = scipy.sparse.csgraph.breadth_first_order(graph, S, return_predecessors=False)
+    ok = np.zeros(S + 1, bool)
+    ok[reached] = True
+    return np.flatnonzero(~ok[:S])
+
+
+def _raise_improper(states: NDArray[np.intp], who: str) -> None:
+    shown = ", ".join(str(s) for s in states[:10]) + (", ..." if states.size > 10 else "")
+    if who == "policy":
+        what = "the policy never reaches a terminal state"
+        fix = "Use gamma < 1, or a policy that terminates."
+    else:
+        what = "no policy reaches a terminal state"
+        fix = "Use gamma < 1 for a continuing task."
+    raise ImproperPolicyError(
+        f"with gamma=1 {what} from state(s) {shown}, so the undiscounted value is not "
+        f"finite. {fix}"
+    )
+
+
+# ---------------------------------------------------------------------------- building blocks
+def action_values(model: TabularModel, V: ArrayLike, *, gamma: float) -> NDArray[np.float64]:
+    """One-step lookahead ``q(s, a) = r(s, a) + γ Σ_t P[s, a, t] V[t]``; ``-inf`` where masked."""
+    gamma = _check_gamma(gamma)
+    V = np.asarray(V, dtype=np.float64)
+    if V.shape != (model.n_states,):
+        raise ValueError(f"V must have shape ({model.n_states},), got {V.shape}")
+    Q = model.reward + gamma * (model.P @ V)
+    Q[~model.action_mask] = -np.inf
+    Q[model.terminal] = 0.0
+    return Q
+
+
+def optimal_actions(Q: ArrayLike, *, atol: float = TIE_ATOL) -> NDArray[np.bool_]:
+    """``(S, A)`` bool: the actions whose value is within ``atol`` of the best in their state."""
+    Q = np.asarray(Q, dtype=np.float64)
+    best = Q.max(axis=1, keepdims=True)
+    return np.isfinite(Q) & (Q >= best - atol)
+
+
+def greedy_policy(Q: ArrayLike, *, atol: float = TIE_ATOL) -> NDArray[np.int64]:
+    """Deterministic greedy policy: the lowest-index action within ``atol`` of the best.
+
+    The tolerance makes the tie-break deterministic across floating-point noise (two
+    actions that are exactly tied in theory may differ in the last bit).
+    """
+    return np.argmax(optimal_actions(Q, atol=atol), axis=1).astype(np.int64)
+
+
+def _backup(model: TabularModel, V: NDArray[np.float64], gamma: float,
+            masked_reward: NDArray[np.float64]) -> NDArray[np.float64]:
+    # masked_reward carries -inf on unavailable actions, so max/argmax ignore them
+    return masked_reward + gamma * (model.P @ V)
+
+
+def _masked_reward(model: TabularModel) -> NDArray[np.float64]:
+    r = np.where(model.action_mask, model.reward, -np.inf)
+    r[model.terminal] = 0.0  # terminal rows: value 0 whatever the mask says
+    return r
+
+
+# ---------------------------------------------------------------------------- prediction
+def policy_evaluation(
+    model: TabularModel,
+    policy: ArrayLike,
+    *,
+    gamma: float,
+    method: str = "exact",
+    theta: float = 1e-10,
+    max_iterations: int = 100_000,
+) -> NDArray[np.float64]:
+    """State values ``v_π`` of ``policy`` (``(S,)`` actions or ``(S, A)`` probabilities).
+
+    ``method="exact"`` solves the linear Bellman system ``(I - γ P_π) v = r_π`` on the
+    non-terminal states (terminal values are 0). ``method="iterative"`` repeats the
+    synchronous backup ``v ← r_π + γ P_π v`` from ``v = 0`` until the largest change is
+    below ``theta`` (Sutton & Barto, section 4.1), raising :class:`ConvergenceError` after
+    ``max_iterations`` sweeps.
+
+    Raises:
+        ImproperPolicyError: ``gamma == 1`` and the policy does not terminate from every state.
+    """
+    gamma = _check_gamma(gamma)
+    pi = policy_matrix(model, policy)
+    P_pi = np.einsum("sat,sa->st", model.P, pi)
+    r_pi = np.einsum("sa,sa->s", model.reward, pi)
+    live = ~model.terminal
+    if gamma == 1.0:
+        improper = _improper_states(P_pi, model.terminal)
+        if improper.size:
+            _raise_improper(improper, "policy")
+    V = np.zeros(model.n_states)
+    if method == "exact":
+        A = np.eye(int(live.sum())) - gamma * P_pi[np.ix_(live, live)]
+        V[live] = scipy.linalg.solve(A, r_pi[live])
+        return V
+    if method != "iterative":
+        raise ValueError(f"method must be 'exact' or 'iterative', got {method!r}")
+    theta = _check_positive("theta", theta)
+    max_iterations = _check_iterations(max_iterations)
+    r_pi[model.terminal] = 0.0
+    for _ in range(max_iterations):
+        V_new = r_pi + gamma * (P_pi @ V)
+        delta = np.max(np.abs(V_new - V))
+        V = V_new
+        if delta < theta:
+            return V
+    raise ConvergenceError(
+        f"iterative policy evaluation did not reach theta={theta} in "
+        f"max_iterations={max_iterations} sweeps (last change {delta:.3g})"
+    )
+
+
+# ---------------------------------------------------------------------------- control
+def _no_policy_terminates(model: TabularModel) -> NDArray[np.intp]:
+    """States from which no policy can reach a terminal state (γ = 1 has no finite optimum)."""
+    P_any = np.einsum("sat,sa->st", model.P, model.action_mask / model.action_mask.sum(
+        1, keepdims=True).clip(min=1))
+    return _improper_states(P_any, model.terminal)
+
+
+def value_iteration(
+    model: TabularModel,
+    *,
+    gamma: float,
+    tol: float = 1e-10,
+    max_iterations: int = 100_000,
+    V0: ArrayLike | None = None,
+) -> Solution:
+    """Optimal values by value iteration (Sutton & Barto, section 4.4).
+
+    Synchronous sweeps ``v ← max_a [r + γ P v]`` from ``V0`` (zeros) until the largest change
+    in a sweep is below ``tol``. For γ < 1 the result is then within ``tol·γ/(1-γ)`` of v*.
+    ``Q``, the greedy ``policy`` and ``iterations`` (sweeps done) are reported.
+
+    With γ = 1 the iteration converges when every improper policy has value -∞ (each step
+    costs something); if it does not converge in ``max_iterations`` sweeps, or some state can
+    never reach a terminal one, a clear error says so.
+    """
+    gamma = _check_gamma(gamma)
+    tol = _check_positive("tol", tol)
+    max_iterations = _check_iterations(max_iterations)
+    if gamma == 1.0:
+        stuck = _no_policy_terminates(model)
+        if stuck.size:
+            _raise_improper(stuck, "any")
+    r = _masked_reward(model)
+    V = np.zeros(model.n_states) if V0 is None else np.array(V0, dtype=np.float64)
+    if V.shape != (model.n_states,):
+        raise ValueError(f"V0 must have shape ({model.n_states},), got {V.shape}")
+    V[model.terminal] = 0.0
+    for k in range(1, max_iterations + 1):
+        Q = _backup(model, V, gamma, r)
+        V_new = Q.max(axis=1)
+        delta = np.max(np.abs(V_new - V))
+        V = V_new
+        if delta < tol:
+            Q = _backup(model, V, gamma, r)
+            return Solution(V=V, Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
+    hint = (" With gamma=1 this means some policy collects unbounded reward without "
+            "terminating." if gamma == 1.0 else "")
+    raise ConvergenceError(
+        f"value iteration did not reach tol={tol} in max_iterations={max_iterations} sweeps "
+        f"(last change {delta:.3g}).{hint}"
+    )
+
+
+def q_value_iteration(
+    model: TabularModel,
+    *,
+    gamma: float,
+    tol: float = 1e-10,
+    max_iterations: int = 100_000,
+    raise_on_max: bool = True,
+) -> Solution:
+    """Q-value iteration ``Q ← r + γ P max_a' Q`` (Géron, chapter 18), on action values.
+
+    Same fixed point as :func:`value_iteration`. With ``raise_on_max=False`` it stops quietly
+    after ``max_iterations`` sweeps and returns the (possibly unconverged) iterate, which is
+    how a fixed-iteration-count lecture example is reproduced; compare ``iterations`` with
+    ``max_iterations`` to know whether the tolerance was met.
+    """
+    gamma = _check_gamma(gamma)
+    tol = _check_positive("tol", tol)
+    max_iterations = _check_iterations(max_iterations)
+    if gamma == 1.0:
+        stuck = _no_policy_terminates(model)
+        if stuck.size:
+            _raise_improper(stuck, "any")
+    r = _masked_reward(model)
+    Q = np.where(np.isfinite(r), 0.0, -np.inf)
+    for k in range(1, max_iterations + 1):
+        Q_new = _backup(model, Q.max(axis=1), gamma, r)
+        delta = np.max(np.abs(np.where(np.isfinite(Q), Q_new - Q, 0.0)))
+        Q = Q_new
+        if delta < tol:
+            break
+    else:
+        if raise_on_max:
+            raise ConvergenceError(
+                f"Q-value iteration did not reach tol={tol} in max_iterations={max_iterations}"
+                f" sweeps (last change {delta:.3g})"
+            )
+    return Solution(V=Q.max(axis=1), Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
+
+
+def _proper_policy(model: TabularModel) -> NDArray[np.int64]:
+    """A deterministic policy that terminates from every state (exists unless stuck states).
+
+    ``d(s)`` = fewest steps with which some policy can reach a terminal state with positive
+    probability; choosing in each state an action that can move to a state with smaller ``d``
+    gives a policy under which a terminal state is reachable from everywhere. Computed by
+    relaxation, one array expression per layer.
+    """
+    S = model.n_states
+    can = (model.P > 0) & model.action_mask[:, :, None]  # (S, A, S)
+    d = np.where(model.terminal, 0.0, np.inf)
+    for _ in range(S):
+        via = np.where(can, d[None, None, :], np.inf).min(axis=2)  # (S, A)
+        d_new = np.minimum(d, 1.0 + via.min(axis=1))
+        if np.array_equal(d_new, d):
+            break
+        d = d_new
+    via = np.where(can, d[None, None, :], np.inf).min(axis=2)
+    return np.argmin(np.where(model.action_mask, via, np.inf), axis=1).astype(np.int64)
+
+
+def policy_iteration(
+    model: TabularModel,
+    *,
+    gamma: float,
+    policy0: ArrayLike | None = None,
+    max_iterations: int = 10_000,
+) -> Solution:
+    """Optimal policy by policy iteration (Sutton & Barto, section 4.3), exact evaluation.
+
+    Improvement keeps the current action whenever it is within :data:`TIE_ATOL` of the best,
+    so the iteration cannot cycle between equally good policies; it stops when the policy is
+    stable. The start policy is ``policy0``, or the first available action in each state
+    (γ < 1) or a policy known to terminate (γ = 1, where an improper start has no value).
+    """
+    gamma = _check_gamma(gamma)
+    max_iterations = _check_iterations(max_iterations)
+    if gamma == 1.0:
+        stuck = _no_policy_terminates(model)
+        if stuck.size:
+            _raise_improper(stuck, "any")
+    if policy0 is not None:
+        policy = np.array(policy0, dtype=np.int64)
+        policy_matrix(model, policy)  # validates shape, range and mask
+    elif gamma == 1.0:
+        policy = _proper_policy(model)
+    else:
+        policy = np.argmax(model.action_mask, axis=1).astype(np.int64)
+    rows = np.arange(model.n_states)
+    for k in range(1, max_iterations + 1):
+        V = policy_evaluation(model, policy, gamma=gamma)
+        Q = action_values(model, V, gamma=gamma)
+        keep = Q[rows, policy] >= Q.max(axis=1) - TIE_ATOL
+        new = np.where(keep, policy, greedy_policy(Q))
+        if np.array_equal(new, policy):
+            return Solution(V=V, Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
+        policy = new
+    raise ConvergenceError(f"policy iteration did not stabilise in {max_iterations} steps")

@@ -28,8 +28,9 @@ class TabularEnv(gym.Env[int, int]):
         gamma: the textbook discount of the task.
         layout: the :class:`GridLayout` of the picture.
 
-    ``info`` holds ``prob`` (the probability of the transition or start state just
-    sampled) and ``action_mask`` (the actions available in the new state, as in Taxi).
+    ``info`` holds ``prob``, the probability of the transition or start state just
+    sampled, and, for models with state-dependent action sets, ``action_mask``: the actions
+    available in the new state (a fresh array, as in Taxi).
     An action outside ``Discrete(A)`` raises :class:`gymnasium.error.InvalidAction`.
     An available-action mask is advice: an action outside it does what ``model.P`` says.
     """
@@ -81,6 +82,7 @@ class TabularEnv(gym.Env[int, int]):
         self._rew = np.take_along_axis(model.R, order, axis=2)
         self._terminal = model.terminal
         self._masks = model.action_mask
+        self._masked = bool((~model.action_mask).any())
         init = np.flatnonzero(model.initial)
         self._init_states = init
         self._init_cdf = np.cumsum(model.initial[init])
@@ -92,8 +94,12 @@ class TabularEnv(gym.Env[int, int]):
         super().reset(seed=seed)
         i = int(np.searchsorted(self._init_cdf, self.np_random.random(), side="right"))
         self.s = int(self._init_states[i])
-        return self.s, {"prob": float(self.model.initial[self.s]),
-                        "action_mask": self._masks[self.s]}
+        return self.s, self._info(float(self.model.initial[self.s]))
+
+    def _info(self, prob: float) -> dict[str, Any]:
+        if self._masked:
+            return {"prob": prob, "action_mask": self._masks[self.s].copy()}
+        return {"prob": prob}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
         try:
@@ -108,7 +114,7 @@ class TabularEnv(gym.Env[int, int]):
         k = int(np.searchsorted(self._cdf[s, a], self.np_random.random(), side="right"))
         t = int(self._next[s, a, k])
         self.s = t
-        info = {"prob": float(self._prob[s, a, k]), "action_mask": self._masks[t]}
+        info = self._info(float(self._prob[s, a, k]))
         return t, float(self._rew[s, a, k]), bool(self._terminal[t]), False, info
 
     def render(self) -> str | NDArray[np.uint8] | None:
@@ -125,7 +131,7 @@ class TabularEnv(gym.Env[int, int]):
     # ------------------------------------------------------------------ extras
     def action_masks(self) -> NDArray[np.bool_]:
         """Available actions in the current state (sb3-contrib's MaskablePPO reads this)."""
-        return self._masks[self.s]
+        return self._masks[self.s].copy()
 
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""

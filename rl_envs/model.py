@@ -92,7 +92,7 @@ class TabularModel:
         if bad.any():
             s, a = _first(bad)
             raise ValueError(
-                f"P[{s}, {a}] sums to {row_sums[s, a]!r}, not 1 (tolerance {ROW_SUM_ATOL})"
+                f"P[{s}, {a}] sums to {float(row_sums[s, a]):.12g}, not 1 (tolerance {ROW_SUM_ATOL})"
             )
         if not np.isfinite(R).all():
             s, a, t = _first(~np.isfinite(R))

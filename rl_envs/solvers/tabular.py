@@ -134,7 +134,7 @@ def policy_matrix(model: TabularModel, policy: ArrayLike) -> NDArray[np.float64]
         bad = live & (np.abs(sums - 1.0) > ROW_SUM_ATOL)
         if bad.any():
             s = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"policy[{s}] sums to {sums[s]!r}, not 1")
+            raise ValueError(f"policy[{s}] sums to {float(sums[s]):.12g}, not 1")
     else:
         raise ValueError(f"policy must have shape ({S},) or ({S}, {A}), got {pol.shape}")
     off = live[:, None] & ~model.action_mask & (pi > 0)
@@ -350,10 +350,11 @@ def q_value_iteration(
         if stuck.size:
             _raise_improper(stuck, "any")
     r = _masked_reward(model)
-    Q = np.where(np.isfinite(r), 0.0, -np.inf)
+    available = np.isfinite(r)
+    Q = np.where(available, 0.0, -np.inf)
     for k in range(1, max_iterations + 1):
         Q_new = _backup(model, Q.max(axis=1), gamma, r)
-        delta = np.max(np.abs(np.where(np.isfinite(Q), Q_new - Q, 0.0)))
+        delta = np.max(np.abs(Q_new[available] - Q[available]))
         Q = Q_new
         if delta < tol:
             break

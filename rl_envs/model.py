@@ -183,8 +183,11 @@ class TabularModel:
 
         A successor is terminal when the table says ``terminated`` for it; such states get
         the absorbing zero-reward rows this model requires, whatever the table lists for
-        them (gymnasium's tables let a hole keep "transitioning" to itself). The start
-        distribution is ``env.unwrapped.initial_state_distrib`` when present.
+        them (gymnasium's tables let a hole keep "transitioning" to itself). Taxi's table also
+        lets a "delivered" state be entered by a move, without terminating, from states
+        after delivery that no episode reaches; in this model that entry terminates too, so
+        only those unreachable states' values differ from a per-transition reading. The
+        start distribution is ``env.unwrapped.initial_state_distrib`` when present.
         """
         base = getattr(env, "unwrapped", env)
         table: Mapping[int, Mapping[int, list]] = getattr(base, "P", None)  # type: ignore[assignment]

@@ -140,7 +140,18 @@ def test_from_toy_text_matches_an_independent_reference(env_id, gamma):
     sweeps = 60
     ours = q_value_iteration(m, gamma=gamma, max_iterations=sweeps, raise_on_max=False).V
     ref = _plain_value_iteration(table, m.n_states, m.n_actions, gamma, sweeps)
-    live = ~m.terminal
+    # compare on the non-terminal states an episode can reach: Taxi's table also describes
+    # states after delivery, from which a move re-enters a "delivered" state without
+    # terminating; no episode gets there
+    edges = (m.P > 0).any(axis=1) & ~m.terminal[:, None]
+    seen = m.initial > 0
+    for _ in range(m.n_states):
+        grown = seen | (seen @ edges)
+        if (grown == seen).all():
+            break
+        seen = grown
+    live = seen & ~m.terminal
+    assert live.sum() > 0.5 * m.n_states
     np.testing.assert_allclose(ours[live], ref[live], atol=1e-12)
 
 

@@ -47,8 +47,10 @@ def format_grid(grid: np.ndarray, fmt: str = "{:8.3f}", blank: str = "#") -> str
     width = len(fmt.format(0.0))
     lines = []
     for row in grid:
-        cells = [blank.rjust(width) if isinstance(v, float) and np.isnan(v) else fmt.format(v)
-                 for v in row]
+        cells = [
+            blank.rjust(width) if isinstance(v, float) and np.isnan(v) else fmt.format(v)
+            for v in row
+        ]
         lines.append(" ".join(cells))
     return "\n".join(lines)
 
@@ -57,7 +59,7 @@ def policy_symbols(env: TabularEnv, optimal: np.ndarray) -> np.ndarray:
     """One string per cell: the symbols of every optimal action ('·' for terminal states)."""
     symbols = np.array(list(env.action_symbols))
     labels = ["".join(symbols[row]) for row in optimal]
-    labels = ["·" if term else lab for lab, term in zip(labels, env.model.terminal)]
+    labels = ["·" if term else lab for lab, term in zip(labels, env.model.terminal, strict=True)]
     grid = np.full(env.layout.shape, "#", dtype=object)
     cells = env.layout.cells
     grid[cells[:, 0], cells[:, 1]] = labels
@@ -99,8 +101,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
             "iterations": sol.iterations,
             "seconds": seconds,
             "V": sol.V.tolist(),
-            "V_grid": [[None if np.isnan(v) else v for v in row]
-                       for row in env.to_grid(sol.V).tolist()],
+            "V_grid": [
+                [None if np.isnan(v) else v for v in row] for row in env.to_grid(sol.V).tolist()
+            ],
             "Q": [[None if not np.isfinite(q) else q for q in row] for row in sol.Q.tolist()],
             "policy": sol.policy.tolist(),
             "optimal_actions": [[names[a] for a in np.flatnonzero(row)] for row in optimal],
@@ -110,15 +113,17 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(json.dumps(out, indent=2))
         return 0
     method = "value iteration" if args.method == "vi" else "policy iteration"
-    print(f"{args.env_id}  gamma={gamma}  {method}: {sol.iterations} iterations, "
-          f"{seconds * 1e3:.2f} ms")
+    print(
+        f"{args.env_id}  gamma={gamma}  {method}: {sol.iterations} iterations, "
+        f"{seconds * 1e3:.2f} ms"
+    )
     print("\nV* (row 0 on top, # = wall)")
     print(format_grid(env.to_grid(sol.V)))
     print("\noptimal actions (all that tie; · = terminal)")
     symbols = policy_symbols(env, optimal)
     width = max(len(s) for s in symbols.ravel())
     print("\n".join(" ".join(s.rjust(max(width, 2)) for s in row) for row in symbols))
-    legend = ", ".join(f"{s} {n}" for s, n in zip(env.action_symbols, names))
+    legend = ", ".join(f"{s} {n}" for s, n in zip(env.action_symbols, names, strict=True))
     print(f"\n{legend}")
     print(f"expected return from the start distribution: {env.model.initial @ sol.V:.6g}")
     return 0
@@ -126,19 +131,32 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="rlbasics", description="Textbook RL environments and their exact solutions.")
+        prog="rlbasics", description="Textbook RL environments and their exact solutions."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("envs", help="list every registered RLBasics env with its source")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_envs)
     p = sub.add_parser("solve", help="print V* and the optimal policy of an env")
     p.add_argument("env_id", help="e.g. RLBasics/GridWorld-v0")
-    p.add_argument("--gamma", type=float, default=None,
-                   help="discount (default: the env's textbook gamma)")
-    p.add_argument("--method", choices=("vi", "pi"), default="vi",
-                   help="value iteration (default) or policy iteration")
-    p.add_argument("-k", "--kwarg", type=_parse_kwarg, action="append", default=[],
-                   metavar="KEY=VALUE", help="env keyword argument, e.g. step_reward=-2")
+    p.add_argument(
+        "--gamma", type=float, default=None, help="discount (default: the env's textbook gamma)"
+    )
+    p.add_argument(
+        "--method",
+        choices=("vi", "pi"),
+        default="vi",
+        help="value iteration (default) or policy iteration",
+    )
+    p.add_argument(
+        "-k",
+        "--kwarg",
+        type=_parse_kwarg,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="env keyword argument, e.g. step_reward=-2",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_solve)
     return parser

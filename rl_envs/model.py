@@ -92,7 +92,8 @@ class TabularModel:
         if bad.any():
             s, a = _first(bad)
             raise ValueError(
-                f"P[{s}, {a}] sums to {float(row_sums[s, a]):.12g}, not 1 (tolerance {ROW_SUM_ATOL})"
+                f"P[{s}, {a}] sums to {float(row_sums[s, a]):.12g}, not 1 "
+                f"(tolerance {ROW_SUM_ATOL})"
             )
         if not np.isfinite(R).all():
             s, a, t = _first(~np.isfinite(R))
@@ -117,15 +118,22 @@ class TabularModel:
                 f"terminal state {idx[i]} must pay no reward: R[{idx[i]}, {a}, {idx[i]}] "
                 f"= {R[idx[i], a, idx[i]]}"
             )
-        for name, labels, n in (("state_names", self.state_names, S),
-                                ("action_names", self.action_names, A)):
+        for name, labels, n in (
+            ("state_names", self.state_names, S),
+            ("action_names", self.action_names, A),
+        ):
             if labels is not None and len(labels) != n:
                 raise ValueError(f"{name} must have {n} entries, got {len(labels)}")
             if labels is not None:
                 object.__setattr__(self, name, tuple(str(x) for x in labels))
 
-        for name, value in (("P", P), ("R", R), ("terminal", terminal),
-                            ("initial", initial), ("action_mask", mask)):
+        for name, value in (
+            ("P", P),
+            ("R", R),
+            ("terminal", terminal),
+            ("initial", initial),
+            ("action_mask", mask),
+        ):
             object.__setattr__(self, name, value)
         reward = np.einsum("sat,sat->sa", P, R)
         reward.setflags(write=False)
@@ -160,8 +168,18 @@ class TabularModel:
 
     def __reduce__(self) -> tuple:
         # rebuild through __init__ so an unpickled model is validated and read-only again
-        return (self.__class__, (self.P, self.R, self.terminal, self.initial,
-                                 self.action_mask, self.state_names, self.action_names))
+        return (
+            self.__class__,
+            (
+                self.P,
+                self.R,
+                self.terminal,
+                self.initial,
+                self.action_mask,
+                self.state_names,
+                self.action_names,
+            ),
+        )
 
     def __repr__(self) -> str:
         masked = int((~self.action_mask).sum())
@@ -203,7 +221,7 @@ class TabularModel:
             for a, outcomes in row.items()
             for p, t, r, done in outcomes
         ]
-        s_, a_, p_, t_, r_, d_ = (np.array(col) for col in zip(*entries))
+        s_, a_, p_, t_, r_, d_ = (np.array(col) for col in zip(*entries, strict=True))
         P = np.zeros((S, A, S))
         mass = np.zeros((S, A, S))
         np.add.at(P, (s_, a_, t_), p_)

@@ -42,7 +42,8 @@ def test_the_decks_linear_equations_hold(env, uniform):
     assert V[X0] == pytest.approx(0.75 * (-1 + V[X0]) + 0.25 * (-1 + V[X1]))
     assert V[X1] == pytest.approx(0.25 * (-1 + V[X0]) + 0.5 * (-1 + V[X1]) + 0.25 * (-1 + V[3]))
     assert V[X10] == pytest.approx(
-        0.25 * (-2 + V[X9]) + 0.25 * (-1 + V[X7]) + 0.25 * (-1 + V[X10]) + 0.25 * (-1 + 0.0))
+        0.25 * (-2 + V[X9]) + 0.25 * (-1 + V[X7]) + 0.25 * (-1 + V[X10]) + 0.25 * (-1 + 0.0)
+    )
 
 
 def test_action_values_of_the_greedy_policy(env, uniform):
@@ -70,7 +71,9 @@ def test_q_of_the_random_policy_is_consistent(env, uniform):
     assert Q1[X0, RIGHT] == pytest.approx(-1 + V1[X0])  # a wall: stays and pays
 
 
-@pytest.mark.parametrize("desc", [["SG"], ["GS"], ["S", "G"], ["S#G", "..."], ["S" + "." * 50 + "G"]])
+@pytest.mark.parametrize(
+    "desc", [["SG"], ["GS"], ["S", "G"], ["S#G", "..."], ["S" + "." * 50 + "G"]]
+)
 def test_any_rectangular_room(desc):
     env = gym.make("RLBasics/CliffRoom-v0", desc=desc).unwrapped
     V = value_iteration(env.model, gamma=1.0).V

@@ -93,8 +93,10 @@ def test_every_render_mode(env_id):
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     rgb.step(0)
     assert rgb.render().shape == frame.shape
-    with pytest.warns(UserWarning, match="render_mode"), \
-            pytest.raises(ValueError, match="render_mode must be one of"):
+    with (
+        pytest.warns(UserWarning, match="render_mode"),
+        pytest.raises(ValueError, match="render_mode must be one of"),
+    ):
         gym.make(env_id, render_mode="bogus")
 
 
@@ -106,7 +108,7 @@ def test_observations_are_ints_and_info_keys_are_ours(env_id):
     keys = {"prob", "action_mask"} if masked else {"prob"}
     assert type(obs) is int
     assert set(info) == keys
-    obs, reward, terminated, truncated, info = env.step(0)
+    obs, reward, _, _, info = env.step(0)
     assert type(obs) is int and type(reward) is float
     assert set(info) == keys
     if masked:
@@ -156,14 +158,18 @@ def test_continuing_tasks_are_truncated(env_id):
 
 
 def test_make_without_import_through_module_prefix():
-    code = ("import sys, gymnasium as gym; env = gym.make('rl_envs:RLBasics/GridWorld-v0'); "
-            "env.reset(seed=0); print(env.unwrapped.model.n_states)")
+    code = (
+        "import sys, gymnasium as gym; env = gym.make('rl_envs:RLBasics/GridWorld-v0'); "
+        "env.reset(seed=0); print(env.unwrapped.model.n_states)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "25"
 
 
 def test_import_does_not_pull_in_heavy_packages():
-    code = ("import sys, rl_envs; heavy = [m for m in ('torch', 'stable_baselines3', "
-            "'matplotlib', 'pygame') if m in sys.modules]; print(heavy)")
+    code = (
+        "import sys, rl_envs; heavy = [m for m in ('torch', 'stable_baselines3', "
+        "'matplotlib', 'pygame') if m in sys.modules]; print(heavy)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -43,8 +43,9 @@ def test_figure_3_2_random_policy_values(env, method):
 
 @pytest.mark.parametrize("solver", [value_iteration, policy_iteration])
 def test_figure_3_5_optimal_values(env, solver):
-    np.testing.assert_allclose(env.to_grid(solver(env.model, gamma=0.9).V), FIG_3_5,
-                               atol=0.05 + 1e-9)
+    np.testing.assert_allclose(
+        env.to_grid(solver(env.model, gamma=0.9).V), FIG_3_5, atol=0.05 + 1e-9
+    )
 
 
 def test_closed_form_value_of_A(env):

@@ -48,18 +48,21 @@ def _bad_P():
     return P
 
 
-@pytest.mark.parametrize(("overrides", "match"), [
-    ({"P": np.ones((2, 2))}, r"P must have shape \(S, A, S\)"),
-    ({"P": np.ones((2, 2, 3)) / 3}, r"P must have shape \(S, A, S\)"),
-    ({"R": np.zeros((2, 2, 1))}, "R must have the shape of P"),
-    ({"terminal": [False]}, r"terminal must have shape \(2,\)"),
-    ({"initial": [1.0]}, r"initial must have shape \(2,\)"),
-    ({"initial": [0.7, 0.2]}, "initial must be a distribution"),
-    ({"initial": [1.5, -0.5]}, "initial must be a distribution"),
-    ({"action_mask": np.ones((2, 3), bool)}, r"action_mask must have shape \(2, 2\)"),
-    ({"action_mask": [[False, False], [True, True]]}, "non-terminal state 0 no action"),
-    ({"state_names": ("a",)}, "state_names must have 2 entries"),
-])
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        ({"P": np.ones((2, 2))}, r"P must have shape \(S, A, S\)"),
+        ({"P": np.ones((2, 2, 3)) / 3}, r"P must have shape \(S, A, S\)"),
+        ({"R": np.zeros((2, 2, 1))}, "R must have the shape of P"),
+        ({"terminal": [False]}, r"terminal must have shape \(2,\)"),
+        ({"initial": [1.0]}, r"initial must have shape \(2,\)"),
+        ({"initial": [0.7, 0.2]}, "initial must be a distribution"),
+        ({"initial": [1.5, -0.5]}, "initial must be a distribution"),
+        ({"action_mask": np.ones((2, 3), bool)}, r"action_mask must have shape \(2, 2\)"),
+        ({"action_mask": [[False, False], [True, True]]}, "non-terminal state 0 no action"),
+        ({"state_names": ("a",)}, "state_names must have 2 entries"),
+    ],
+)
 def test_malformed_models_name_the_problem(overrides, match):
     with pytest.raises(ValueError, match=match):
         _chain(**overrides)
@@ -108,9 +111,15 @@ def _plain_value_iteration(table, S, A, gamma, sweeps):
     """An independent reference: value iteration straight over gymnasium's P dict."""
     V = np.zeros(S)
     for _ in range(sweeps):
-        V = np.array([max(sum(p * (r + (0.0 if done else gamma * V[t]))
-                              for p, t, r, done in table[s][a]) for a in range(A))
-                      for s in range(S)])
+        V = np.array(
+            [
+                max(
+                    sum(p * (r + (0.0 if done else gamma * V[t])) for p, t, r, done in table[s][a])
+                    for a in range(A)
+                )
+                for s in range(S)
+            ]
+        )
     return V
 
 
@@ -129,10 +138,15 @@ def test_frozen_lake_known_optima():
     assert round(finite8.V[0], 2) == 0.91  # "optimum = 0.91" for 200 steps
 
 
-@pytest.mark.parametrize(("env_id", "gamma"), [
-    ("FrozenLake-v1", 0.99), ("FrozenLake8x8-v1", 0.95), ("CliffWalking-v1", 0.9),
-    ("Taxi-v4", 0.9),
-])
+@pytest.mark.parametrize(
+    ("env_id", "gamma"),
+    [
+        ("FrozenLake-v1", 0.99),
+        ("FrozenLake8x8-v1", 0.95),
+        ("CliffWalking-v1", 0.9),
+        ("Taxi-v4", 0.9),
+    ],
+)
 def test_from_toy_text_matches_an_independent_reference(env_id, gamma):
     env = gym.make(env_id)
     m = TabularModel.from_toy_text(env)

@@ -25,22 +25,25 @@ def _env(**kwargs):
 def test_example_3_9_bellman_optimality_equations(kw, gamma):
     # v*(h) = max{ r_s + γ[α v*(h) + (1-α) v*(l)],  r_w + γ v*(h) }
     # v*(l) = max{ β r_s - 3(1-β) + γ[(1-β) v*(h) + β v*(l)],  r_w + γ v*(l),  γ v*(h) }
-    p = {"alpha": 0.8, "beta": 0.4, "r_search": 2.0, "r_wait": 1.0, "rescue_reward": -3.0,
-         **kw}
+    p = {"alpha": 0.8, "beta": 0.4, "r_search": 2.0, "r_wait": 1.0, "rescue_reward": -3.0, **kw}
     a, b, rs, rw, rr = (p[k] for k in ("alpha", "beta", "r_search", "r_wait", "rescue_reward"))
     h, low = policy_iteration(_env(**kw).model, gamma=gamma).V
     assert h == pytest.approx(max(rs + gamma * (a * h + (1 - a) * low), rw + gamma * h))
-    assert low == pytest.approx(max(b * rs + (1 - b) * rr + gamma * ((1 - b) * h + b * low),
-                                    rw + gamma * low, gamma * h))
+    assert low == pytest.approx(
+        max(b * rs + (1 - b) * rr + gamma * ((1 - b) * h + b * low), rw + gamma * low, gamma * h)
+    )
 
 
 def test_example_3_3_transition_table():
     m = _env(alpha=0.7, beta=0.2, r_search=2.5, r_wait=0.5).model
     # (s, a, s', p, r) rows of the book's table
     table = [
-        (HIGH, SEARCH, HIGH, 0.7, 2.5), (HIGH, SEARCH, LOW, 0.3, 2.5),
-        (LOW, SEARCH, HIGH, 0.8, -3.0), (LOW, SEARCH, LOW, 0.2, 2.5),
-        (HIGH, WAIT, HIGH, 1.0, 0.5), (LOW, WAIT, LOW, 1.0, 0.5),
+        (HIGH, SEARCH, HIGH, 0.7, 2.5),
+        (HIGH, SEARCH, LOW, 0.3, 2.5),
+        (LOW, SEARCH, HIGH, 0.8, -3.0),
+        (LOW, SEARCH, LOW, 0.2, 2.5),
+        (HIGH, WAIT, HIGH, 1.0, 0.5),
+        (LOW, WAIT, LOW, 1.0, 0.5),
         (LOW, RECHARGE, HIGH, 1.0, 0.0),
     ]
     for s, a, t, p, r in table:
@@ -62,8 +65,9 @@ def test_recharge_in_high_cannot_change_v_star(kw):
     # sees all three actions, learns the book's values
     m = _env(**kw).model
     unmasked = TabularModel(P=m.P, R=m.R, terminal=m.terminal, initial=m.initial)
-    np.testing.assert_allclose(value_iteration(unmasked, gamma=0.9).V,
-                               value_iteration(m, gamma=0.9).V, atol=1e-9)
+    np.testing.assert_allclose(
+        value_iteration(unmasked, gamma=0.9).V, value_iteration(m, gamma=0.9).V, atol=1e-9
+    )
     np.testing.assert_array_equal(m.P[HIGH, RECHARGE], m.P[HIGH, WAIT])
 
 

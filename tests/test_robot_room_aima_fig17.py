@@ -3,6 +3,8 @@
 Figure 17.3 prints the utilities for R(s) = -0.04 and γ = 1 to three decimals.
 """
 
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -40,7 +42,7 @@ def test_figure_17_3_utilities():
 def test_figure_17_2a_optimal_policy_is_unique():
     env, sol = _solve(-0.04)
     opt = sol.optimal_actions
-    for (r, c), s in zip(env.layout.cells, range(env.model.n_states)):
+    for s, (r, c) in enumerate(env.layout.cells):
         expected = FIG_17_2A[r][c]
         if expected is not None:
             assert set(np.flatnonzero(opt[s])) == {expected}, (r, c)
@@ -74,12 +76,13 @@ def test_mildly_negative_reward_takes_the_long_safe_way():
 
 def _switch_points(lo=-2.0, hi=-0.001, n=1000):
     """Step rewards in [lo, hi) at which the optimal policy changes, located to 1e-6."""
+
     def policy(r):
         return tuple(_solve(r)[1].policy)
 
     grid = np.linspace(lo, hi, n)
     points, prev = [], policy(grid[0])
-    for a, b in zip(grid[:-1], grid[1:]):
+    for a, b in itertools.pairwise(grid):
         if policy(b) != prev:
             while b - a > 1e-6:
                 mid = (a + b) / 2

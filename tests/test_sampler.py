@@ -93,8 +93,9 @@ def test_cdf_never_lands_on_a_rounding_artifact(tiny):
     P[0, 0] = [0.1, 0.2, 0.7 - tiny, 0.0]
     P[1, 0, 1] = P[2, 0, 2] = 1.0
     P[3, 0] = 0.25
-    m = TabularModel(P=P, R=np.zeros_like(P), terminal=[False, True, True, False],
-                     initial=[1.0, 0.0, 0.0, 0.0])
+    m = TabularModel(
+        P=P, R=np.zeros_like(P), terminal=[False, True, True, False], initial=[1.0, 0.0, 0.0, 0.0]
+    )
     env = TabularEnv(m, GridLayout.parse(["...."], allowed="."), gamma=1.0)
     env.reset(seed=0)
     env.np_random = type("AlmostOne", (), {"random": staticmethod(lambda: 1 - 2**-53)})()

@@ -57,7 +57,9 @@ def assert_solvers_agree(m, gamma, atol):
         assert m.action_mask[np.arange(m.n_states), policy][~m.terminal].all()
     np.testing.assert_allclose(
         policy_evaluation(m, vi.policy, gamma=gamma, method="iterative", theta=1e-12),
-        pi.V, atol=atol)
+        pi.V,
+        atol=atol,
+    )
     # Bellman optimality: V = max over available actions of the one-step lookahead
     Q = action_values(m, pi.V, gamma=gamma)
     np.testing.assert_allclose(Q.max(axis=1), pi.V, atol=atol)
@@ -76,17 +78,27 @@ def test_solvers_agree_on_lecture_envs_at_other_discounts(tabular_id, gamma):
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), S=st.integers(1, 9), A=st.integers(1, 4),
-       gamma=st.sampled_from([0.0, 0.3, 0.9, 0.99]), masked=st.booleans(),
-       n_terminal=st.integers(0, 2))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    S=st.integers(1, 9),
+    A=st.integers(1, 4),
+    gamma=st.sampled_from([0.0, 0.3, 0.9, 0.99]),
+    masked=st.booleans(),
+    n_terminal=st.integers(0, 2),
+)
 def test_solvers_agree_on_random_mdps(seed, S, A, gamma, masked, n_terminal):
     m = random_mdp(seed, S, A, n_terminal=min(n_terminal, S - 1), masked=masked)
     assert_solvers_agree(m, gamma, atol=1e-6)
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), S=st.integers(2, 9), A=st.integers(1, 4),
-       masked=st.booleans(), n_terminal=st.integers(1, 2))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    S=st.integers(2, 9),
+    A=st.integers(1, 4),
+    masked=st.booleans(),
+    n_terminal=st.integers(1, 2),
+)
 def test_solvers_agree_on_random_episodic_mdps_undiscounted(seed, S, A, masked, n_terminal):
     m = random_mdp(seed, S, A, n_terminal=min(n_terminal, S - 1), masked=masked, episodic=True)
     assert_solvers_agree(m, 1.0, atol=1e-6)
@@ -104,15 +116,17 @@ def test_exact_and_iterative_evaluation_agree_for_the_random_policy(tabular_id):
 def test_int_and_one_hot_policies_are_the_same():
     m = random_mdp(0, 6, 3)
     policy = np.array([0, 1, 2, 0, 1, 2])
-    np.testing.assert_allclose(policy_evaluation(m, policy, gamma=0.9),
-                               policy_evaluation(m, np.eye(3)[policy], gamma=0.9))
+    np.testing.assert_allclose(
+        policy_evaluation(m, policy, gamma=0.9), policy_evaluation(m, np.eye(3)[policy], gamma=0.9)
+    )
 
 
 def test_greedy_tie_break_is_lowest_index_and_tolerant():
     Q = np.array([[1.0, 1.0 + 1e-13, 0.0], [-np.inf, 2.0, 2.0], [0.0, -1.0, 5.0]])
     np.testing.assert_array_equal(greedy_policy(Q), [0, 1, 2])
     np.testing.assert_array_equal(
-        optimal_actions(Q), [[True, True, False], [False, True, True], [False, False, True]])
+        optimal_actions(Q), [[True, True, False], [False, True, True], [False, False, True]]
+    )
 
 
 def test_value_iteration_reports_iterations_and_tolerance():
@@ -151,8 +165,11 @@ def test_masked_actions_are_never_chosen_even_when_better():
     R[0, 1] = 100.0  # action 1 in state 0 would pay a lot, but is unavailable
     mask = np.array([[True, False], [True, True]])
     m = TabularModel(P=P, R=R, terminal=[False, True], initial=[1.0, 0.0], action_mask=mask)
-    for sol in (value_iteration(m, gamma=1.0), policy_iteration(m, gamma=1.0),
-                q_value_iteration(m, gamma=1.0)):
+    for sol in (
+        value_iteration(m, gamma=1.0),
+        policy_iteration(m, gamma=1.0),
+        q_value_iteration(m, gamma=1.0),
+    ):
         assert sol.policy[0] == 0 and sol.V[0] == 0.0
         assert sol.Q[0, 1] == -np.inf
     with pytest.raises(ValueError, match="action 1 in state 0"):
@@ -188,33 +205,41 @@ def test_unbounded_undiscounted_reward_is_a_clear_error():
 @pytest.mark.parametrize("gamma", [-0.1, 1.0001, float("nan")])
 def test_gamma_outside_unit_interval_is_rejected(gamma):
     m = random_mdp(0, 3, 2)
-    for call in (lambda: value_iteration(m, gamma=gamma),
-                 lambda: policy_iteration(m, gamma=gamma),
-                 lambda: q_value_iteration(m, gamma=gamma),
-                 lambda: policy_evaluation(m, np.zeros(3, int), gamma=gamma),
-                 lambda: action_values(m, np.zeros(3), gamma=gamma)):
+    for call in (
+        lambda: value_iteration(m, gamma=gamma),
+        lambda: policy_iteration(m, gamma=gamma),
+        lambda: q_value_iteration(m, gamma=gamma),
+        lambda: policy_evaluation(m, np.zeros(3, int), gamma=gamma),
+        lambda: action_values(m, np.zeros(3), gamma=gamma),
+    ):
         with pytest.raises(ValueError, match=r"gamma must be in \[0, 1\]"):
             call()
 
 
-@pytest.mark.parametrize(("policy", "match"), [
-    (np.full((3, 2), 0.4), r"policy\[0\] sums to"),
-    (np.array([[1.5, -0.5]] * 3), "negative"),
-    (np.array([0, 2, 0]), r"policy\[1\] = 2 is not an action"),
-    (np.zeros(4, int), "must have shape"),
-    (np.zeros(3), "action indices"),
-])
+@pytest.mark.parametrize(
+    ("policy", "match"),
+    [
+        (np.full((3, 2), 0.4), r"policy\[0\] sums to"),
+        (np.array([[1.5, -0.5]] * 3), "negative"),
+        (np.array([0, 2, 0]), r"policy\[1\] = 2 is not an action"),
+        (np.zeros(4, int), "must have shape"),
+        (np.zeros(3), "action indices"),
+    ],
+)
 def test_bad_policies_are_rejected(policy, match):
     m = random_mdp(0, 3, 2)
     with pytest.raises((ValueError, TypeError), match=match):
         policy_evaluation(m, policy, gamma=0.9)
 
 
-@pytest.mark.parametrize(("kwargs", "match"), [
-    ({"tol": 0.0}, "tol must be > 0"),
-    ({"max_iterations": 0}, "max_iterations must be a positive integer"),
-    ({"max_iterations": 2.5}, "max_iterations must be a positive integer"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"tol": 0.0}, "tol must be > 0"),
+        ({"max_iterations": 0}, "max_iterations must be a positive integer"),
+        ({"max_iterations": 2.5}, "max_iterations must be a positive integer"),
+    ],
+)
 def test_bad_solver_parameters_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):
         value_iteration(random_mdp(0, 3, 2), gamma=0.9, **kwargs)

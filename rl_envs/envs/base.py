@@ -43,8 +43,14 @@ class TabularEnv(gym.Env[int, int]):
     #: Colours of cell characters in ``rgb_array`` frames.
     colors: ClassVar[dict[str, tuple[int, int, int]]] = {}
 
-    def __init__(self, model: TabularModel, layout: GridLayout, *, gamma: float,
-                 render_mode: str | None = None) -> None:
+    def __init__(
+        self,
+        model: TabularModel,
+        layout: GridLayout,
+        *,
+        gamma: float,
+        render_mode: str | None = None,
+    ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']} or None, "
@@ -89,8 +95,9 @@ class TabularEnv(gym.Env[int, int]):
         self._init_cdf[-1] = 1.0
 
     # ------------------------------------------------------------------ gymnasium API
-    def reset(self, *, seed: int | None = None,
-              options: dict[str, Any] | None = None) -> tuple[int, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[int, dict[str, Any]]:
         super().reset(seed=seed)
         i = int(np.searchsorted(self._init_cdf, self.np_random.random(), side="right"))
         self.s = int(self._init_states[i])

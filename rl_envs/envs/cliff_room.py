@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 
@@ -116,8 +117,12 @@ class CliffRoomEnv(TabularEnv):
 
     source = "TUM lecture 11 (deck 001), sections 2.1-2.2, 12-position grid world"
     action_symbols = ARROWS
-    colors = {".": (200, 200, 200), "S": (220, 220, 160), "G": (120, 200, 120),
-              "R": (220, 110, 110)}
+    colors: ClassVar[dict[str, tuple[int, int, int]]] = {
+        ".": (200, 200, 200),
+        "S": (220, 220, 160),
+        "G": (120, 200, 120),
+        "R": (220, 110, 110),
+    }
 
     def __init__(
         self,
@@ -129,5 +134,6 @@ class CliffRoomEnv(TabularEnv):
         render_mode: str | None = None,
     ) -> None:
         model = cliff_room_model(desc, step_reward=step_reward, red_reward=red_reward)
-        super().__init__(model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma,
-                         render_mode=render_mode)
+        super().__init__(
+            model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma, render_mode=render_mode
+        )

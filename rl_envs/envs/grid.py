@@ -46,9 +46,11 @@ class GridLayout:
         width = len(rows[0])
         if width == 0 or any(len(row) != width for row in rows):
             lengths = sorted({len(row) for row in rows})
-            raise ValueError(f"{name} must be rectangular with non-empty rows; row lengths {lengths}")
+            raise ValueError(
+                f"{name} must be rectangular with non-empty rows; row lengths {lengths}"
+            )
         grid = np.array([list(row) for row in rows])
-        unknown = sorted(set(np.unique(grid)) - set(allowed))
+        unknown = sorted(set("".join(rows)) - set(allowed))
         if unknown:
             raise ValueError(
                 f"{name} has unknown character(s) {unknown}; allowed: {sorted(allowed)}"
@@ -78,8 +80,12 @@ class GridLayout:
         move hit the border or a wall (the agent then stays where it is)."""
         target = self.cells[:, None, :] + _STEP[None, :, :]  # (S, 4, 2)
         rows, cols = self.shape
-        inside = (target[..., 0] >= 0) & (target[..., 0] < rows) & (target[..., 1] >= 0) & (
-            target[..., 1] < cols)
+        inside = (
+            (target[..., 0] >= 0)
+            & (target[..., 0] < rows)
+            & (target[..., 1] >= 0)
+            & (target[..., 1] < cols)
+        )
         nxt = np.full(inside.shape, -1, dtype=np.int64)
         nxt[inside] = self.state_of[target[inside][:, 0], target[inside][:, 1]]
         bumped = nxt < 0
@@ -102,8 +108,9 @@ class GridLayout:
         grid[r, c] = "x"
         return "\n".join("".join(row) for row in grid) + "\n"
 
-    def render_rgb(self, agent: int, colors: dict[str, tuple[int, int, int]],
-                   cell: int = 32) -> NDArray[np.uint8]:
+    def render_rgb(
+        self, agent: int, colors: dict[str, tuple[int, int, int]], cell: int = 32
+    ) -> NDArray[np.uint8]:
         """An ``(rows·cell, cols·cell, 3)`` uint8 picture: cells coloured by character, grid
         lines, and the agent as a dark disc. Pure numpy, no pygame."""
         rows, cols = self.shape
@@ -118,5 +125,5 @@ class GridLayout:
         r, c = self.cells[agent]
         yy, xx = np.ogrid[:cell, :cell]
         disc = (yy - cell / 2 + 0.5) ** 2 + (xx - cell / 2 + 0.5) ** 2 <= (cell * 0.3) ** 2
-        img[r * cell:(r + 1) * cell, c * cell:(c + 1) * cell][disc] = (30, 30, 120)
+        img[r * cell : (r + 1) * cell, c * cell : (c + 1) * cell][disc] = (30, 30, 120)
         return img

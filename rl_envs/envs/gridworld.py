@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 
@@ -45,7 +46,7 @@ def gridworld_model(
     nxt, bumped = layout.moves()
     rew = np.where(bumped, float(off_grid_reward), 0.0)
     for src, dst, value in (("A", "a", a_reward), ("B", "b", b_reward)):
-        for s, t in zip(layout.states_with(src), layout.states_with(dst)):
+        for s, t in zip(layout.states_with(src), layout.states_with(dst), strict=True):
             nxt[s] = t
             rew[s] = float(value)
     P = np.zeros((S, 4, S))
@@ -53,8 +54,9 @@ def gridworld_model(
     s_idx, a_idx = np.indices(nxt.shape)
     P[s_idx, a_idx, nxt] = 1.0
     R[s_idx, a_idx, nxt] = rew
-    return TabularModel(P=P, R=R, terminal=np.zeros(S, bool), initial=np.full(S, 1.0 / S),
-                        action_names=ACTION_NAMES)
+    return TabularModel(
+        P=P, R=R, terminal=np.zeros(S, bool), initial=np.full(S, 1.0 / S), action_names=ACTION_NAMES
+    )
 
 
 class GridWorldEnv(TabularEnv):
@@ -103,8 +105,13 @@ class GridWorldEnv(TabularEnv):
 
     source = "Sutton & Barto (2018), Example 3.5 / 3.8, Figures 3.2 and 3.5"
     action_symbols = ARROWS
-    colors = {".": (235, 235, 235), "A": (120, 200, 120), "a": (190, 230, 190),
-              "B": (120, 160, 220), "b": (190, 210, 240)}
+    colors: ClassVar[dict[str, tuple[int, int, int]]] = {
+        ".": (235, 235, 235),
+        "A": (120, 200, 120),
+        "a": (190, 230, 190),
+        "B": (120, 160, 220),
+        "b": (190, 210, 240),
+    }
 
     def __init__(
         self,
@@ -116,7 +123,9 @@ class GridWorldEnv(TabularEnv):
         gamma: float = 0.9,
         render_mode: str | None = None,
     ) -> None:
-        model = gridworld_model(desc, a_reward=a_reward, b_reward=b_reward,
-                                off_grid_reward=off_grid_reward)
-        super().__init__(model, GridLayout.parse(desc, allowed=".#AaBb"), gamma=gamma,
-                         render_mode=render_mode)
+        model = gridworld_model(
+            desc, a_reward=a_reward, b_reward=b_reward, off_grid_reward=off_grid_reward
+        )
+        super().__init__(
+            model, GridLayout.parse(desc, allowed=".#AaBb"), gamma=gamma, render_mode=render_mode
+        )

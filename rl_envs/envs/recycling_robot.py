@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -50,9 +52,15 @@ def recycling_robot_model(
     R[HIGH, RECHARGE] = R[HIGH, WAIT]
     mask = np.ones((2, 3), bool)
     mask[HIGH, RECHARGE] = False
-    return TabularModel(P=P, R=R, terminal=np.zeros(2, bool), initial=np.full(2, 0.5),
-                        action_mask=mask, state_names=("high", "low"),
-                        action_names=("search", "wait", "recharge"))
+    return TabularModel(
+        P=P,
+        R=R,
+        terminal=np.zeros(2, bool),
+        initial=np.full(2, 0.5),
+        action_mask=mask,
+        state_names=("high", "low"),
+        action_names=("search", "wait", "recharge"),
+    )
 
 
 class RecyclingRobotEnv(TabularEnv):
@@ -107,7 +115,7 @@ class RecyclingRobotEnv(TabularEnv):
 
     source = "Sutton & Barto (2018), Example 3.3 / 3.9"
     action_symbols = "SWR"
-    colors = {"H": (120, 200, 120), "L": (230, 170, 90)}
+    colors: ClassVar[dict[str, tuple[int, int, int]]] = {"H": (120, 200, 120), "L": (230, 170, 90)}
 
     def __init__(
         self,
@@ -120,10 +128,12 @@ class RecyclingRobotEnv(TabularEnv):
         gamma: float = 0.9,
         render_mode: str | None = None,
     ) -> None:
-        model = recycling_robot_model(alpha=alpha, beta=beta, r_search=r_search,
-                                      r_wait=r_wait, rescue_reward=rescue_reward)
-        super().__init__(model, GridLayout.parse(["HL"], allowed="HL"), gamma=gamma,
-                         render_mode=render_mode)
+        model = recycling_robot_model(
+            alpha=alpha, beta=beta, r_search=r_search, r_wait=r_wait, rescue_reward=rescue_reward
+        )
+        super().__init__(
+            model, GridLayout.parse(["HL"], allowed="HL"), gamma=gamma, render_mode=render_mode
+        )
 
     def render(self) -> str | NDArray[np.uint8] | None:
         if self.render_mode == "ansi":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 
@@ -37,7 +38,9 @@ def robot_room_model(
     p_intended = check_range("p_intended", p_intended, 0.0, 1.0)
     layout = GridLayout.parse(desc, allowed=_ALLOWED)
     if len(layout.states_with("S")) != 1:
-        raise ValueError(f"desc must have exactly one start 'S', got {len(layout.states_with('S'))}")
+        raise ValueError(
+            f"desc must have exactly one start 'S', got {len(layout.states_with('S'))}"
+        )
     if len(layout.states_with("+-")) == 0:
         raise ValueError("desc must have at least one terminal cell '+' or '-'")
     S = layout.n_states
@@ -113,8 +116,12 @@ class RobotRoomEnv(TabularEnv):
 
     source = "Russell & Norvig (2010), section 17.1, Figures 17.1-17.3"
     action_symbols = ARROWS
-    colors = {".": (235, 235, 235), "S": (220, 220, 160), "+": (120, 200, 120),
-              "-": (220, 120, 120)}
+    colors: ClassVar[dict[str, tuple[int, int, int]]] = {
+        ".": (235, 235, 235),
+        "S": (220, 220, 160),
+        "+": (120, 200, 120),
+        "-": (220, 120, 120),
+    }
 
     def __init__(
         self,
@@ -127,7 +134,13 @@ class RobotRoomEnv(TabularEnv):
         gamma: float = 1.0,
         render_mode: str | None = None,
     ) -> None:
-        model = robot_room_model(desc, step_reward=step_reward, goal_reward=goal_reward,
-                                 pit_reward=pit_reward, p_intended=p_intended)
-        super().__init__(model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma,
-                         render_mode=render_mode)
+        model = robot_room_model(
+            desc,
+            step_reward=step_reward,
+            goal_reward=goal_reward,
+            pit_reward=pit_reward,
+            p_intended=p_intended,
+        )
+        super().__init__(
+            model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma, render_mode=render_mode
+        )

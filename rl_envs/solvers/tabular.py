@@ -142,7 +142,8 @@ def policy_matrix(model: TabularModel, policy: ArrayLike) -> NDArray[np.float64]
         s, a = (int(i) for i in np.argwhere(off)[0])
         raise ValueError(f"policy takes action {a} in state {s}, where it is not available")
     pi[model.terminal] = model.action_mask[model.terminal] / np.maximum(
-        model.action_mask[model.terminal].sum(1, keepdims=True), 1)
+        model.action_mask[model.terminal].sum(1, keepdims=True), 1
+    )
     return pi
 
 
@@ -175,8 +176,7 @@ def _raise_improper(states: NDArray[np.intp], who: str) -> None:
         what = "no policy reaches a terminal state"
         fix = "Use gamma < 1 for a continuing task."
     raise ImproperPolicyError(
-        f"with gamma=1 {what} from state(s) {shown}, so the undiscounted value is not "
-        f"finite. {fix}"
+        f"with gamma=1 {what} from state(s) {shown}, so the undiscounted value is not finite. {fix}"
     )
 
 
@@ -197,7 +197,7 @@ def optimal_actions(Q: ArrayLike, *, atol: float = TIE_ATOL) -> NDArray[np.bool_
     """``(S, A)`` bool: the actions whose value is within ``atol`` of the best in their state."""
     Q = np.asarray(Q, dtype=np.float64)
     best = Q.max(axis=1, keepdims=True)
-    return np.isfinite(Q) & (Q >= best - atol)
+    return np.isfinite(Q) & (best - atol <= Q)
 
 
 def greedy_policy(Q: ArrayLike, *, atol: float = TIE_ATOL) -> NDArray[np.int64]:
@@ -209,8 +209,9 @@ def greedy_policy(Q: ArrayLike, *, atol: float = TIE_ATOL) -> NDArray[np.int64]:
     return np.argmax(optimal_actions(Q, atol=atol), axis=1).astype(np.int64)
 
 
-def _backup(model: TabularModel, V: NDArray[np.float64], gamma: float,
-            masked_reward: NDArray[np.float64]) -> NDArray[np.float64]:
+def _backup(
+    model: TabularModel, V: NDArray[np.float64], gamma: float, masked_reward: NDArray[np.float64]
+) -> NDArray[np.float64]:
     # masked_reward carries -inf on unavailable actions, so max/argmax ignore them
     return masked_reward + gamma * (model.P @ V)
 
@@ -276,8 +277,11 @@ def policy_evaluation(
 # ---------------------------------------------------------------------------- control
 def _no_policy_terminates(model: TabularModel) -> NDArray[np.intp]:
     """States from which no policy can reach a terminal state (γ = 1 has no finite optimum)."""
-    P_any = np.einsum("sat,sa->st", model.P, model.action_mask / model.action_mask.sum(
-        1, keepdims=True).clip(min=1))
+    P_any = np.einsum(
+        "sat,sa->st",
+        model.P,
+        model.action_mask / model.action_mask.sum(1, keepdims=True).clip(min=1),
+    )
     return _improper_states(P_any, model.terminal)
 
 
@@ -319,8 +323,11 @@ def value_iteration(
         if delta < tol:
             Q = _backup(model, V, gamma, r)
             return Solution(V=V, Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
-    hint = (" With gamma=1 this means some policy collects unbounded reward without "
-            "terminating." if gamma == 1.0 else "")
+    hint = (
+        " With gamma=1 this means some policy collects unbounded reward without terminating."
+        if gamma == 1.0
+        else ""
+    )
     raise ConvergenceError(
         f"value iteration did not reach tol={tol} in max_iterations={max_iterations} sweeps "
         f"(last change {delta:.3g}).{hint}"
@@ -357,14 +364,17 @@ def q_value_iteration(
         delta = np.max(np.abs(Q_new[available] - Q[available]))
         Q = Q_new
         if delta < tol:
-            break
-    else:
-        if raise_on_max:
-            raise ConvergenceError(
-                f"Q-value iteration did not reach tol={tol} in max_iterations={max_iterations}"
-                f" sweeps (last change {delta:.3g})"
+            return Solution(
+                V=Q.max(axis=1), Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma
             )
-    return Solution(V=Q.max(axis=1), Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
+    if raise_on_max:
+        raise ConvergenceError(
+            f"Q-value iteration did not reach tol={tol} in max_iterations={max_iterations}"
+            f" sweeps (last change {delta:.3g})"
+        )
+    return Solution(
+        V=Q.max(axis=1), Q=Q, policy=greedy_policy(Q), iterations=max_iterations, gamma=gamma
+    )
 
 
 def _proper_policy(model: TabularModel) -> NDArray[np.int64]:

@@ -1,0 +1,50 @@
+"""Environment arguments: every bad value is a clear error naming the argument."""
+
+import gymnasium as gym
+import pytest
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "error", "match"),
+    [
+        ("RLBasics/GridWorld-v0", {"foo": 1}, TypeError, "foo"),
+        (
+            "RLBasics/RobotRoom-v0",
+            {"p_intended": 1.5},
+            ValueError,
+            r"p_intended must be in \[0.0, 1.0\]",
+        ),
+        ("RLBasics/RobotRoom-v0", {"p_intended": -0.1}, ValueError, "p_intended"),
+        ("RLBasics/RecyclingRobot-v0", {"alpha": 2}, ValueError, "alpha"),
+        ("RLBasics/RecyclingRobot-v0", {"beta": -1}, ValueError, "beta"),
+        ("RLBasics/GridWorld-v0", {"gamma": 1.1}, ValueError, r"gamma must be in \[0, 1\]"),
+        ("RLBasics/CliffRoom-v0", {"gamma": -0.5}, ValueError, "gamma"),
+        # maps
+        ("RLBasics/CliffRoom-v0", {"desc": ["...G"]}, ValueError, "exactly one start 'S'"),
+        ("RLBasics/CliffRoom-v0", {"desc": ["S..."]}, ValueError, "at least one goal 'G'"),
+        ("RLBasics/CliffRoom-v0", {"desc": ["SSG"]}, ValueError, "got 2 'S'"),
+        (
+            "RLBasics/CliffRoom-v0",
+            {"desc": ["S.X", "..G"]},
+            ValueError,
+            r"unknown character\(s\) \['X'\]",
+        ),
+        ("RLBasics/CliffRoom-v0", {"desc": ["S..", "G"]}, ValueError, "rectangular"),
+        ("RLBasics/CliffRoom-v0", {"desc": []}, ValueError, "non-empty list of row strings"),
+        ("RLBasics/CliffRoom-v0", {"desc": "SG"}, ValueError, "non-empty list of row strings"),
+        ("RLBasics/CliffRoom-v0", {"desc": [""]}, ValueError, "non-empty rows"),
+        ("RLBasics/RobotRoom-v0", {"desc": ["S..."]}, ValueError, "terminal cell"),
+        ("RLBasics/RobotRoom-v0", {"desc": ["..+"]}, ValueError, "exactly one start"),
+        ("RLBasics/GridWorld-v0", {"desc": [".A..."]}, ValueError, "'A' and its destination 'a'"),
+        ("RLBasics/GridWorld-v0", {"desc": ["AAa.a"]}, ValueError, "exactly once"),
+        ("RLBasics/GridWorld-v0", {"desc": [".A.B.", ".a.bG"]}, ValueError, "unknown character"),
+    ],
+)
+def test_bad_env_arguments(env_id, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        gym.make(env_id, **kwargs)
+
+
+def test_a_wall_only_room_has_no_states():
+    with pytest.raises(ValueError, match="exactly one start"):
+        gym.make("RLBasics/CliffRoom-v0", desc=["##", "##"])

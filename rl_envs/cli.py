@@ -29,13 +29,13 @@ def _parse_kwarg(text: str) -> tuple[str, Any]:
 
 
 def _make(env_id: str, kwargs: dict[str, Any]) -> TabularEnv:
-    if env_id not in gym.registry:
-        raise SystemExit(
-            f"rlbasics: unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}"
-        )
     try:
         env = gym.make(env_id, **kwargs).unwrapped
-    except TypeError as exc:  # unknown keyword argument
+    except gym.error.Error as exc:  # unknown id or version
+        raise SystemExit(
+            f"rlbasics: unknown env id {env_id!r} ({exc}); known: {', '.join(rl_envs.ENV_IDS)}"
+        ) from None
+    except (TypeError, ValueError) as exc:  # an unknown or bad keyword argument
         raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
     if not isinstance(env, TabularEnv):
         raise SystemExit(f"rlbasics: {env_id} has no tabular model to solve")

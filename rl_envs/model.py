@@ -77,6 +77,10 @@ class TabularModel:
         if initial.shape != (S,):
             raise ValueError(f"initial must have shape ({S},), got {initial.shape}")
         mask = np.ones((S, A), bool) if self.action_mask is None else self.action_mask
+        if np.asarray(mask).dtype != np.bool_:
+            raise ValueError(
+                f"action_mask must be a boolean array, got dtype {np.asarray(mask).dtype}"
+            )
         mask = _readonly(mask, np.bool_)
         if mask.shape != (S, A):
             raise ValueError(f"action_mask must have shape ({S}, {A}), got {mask.shape}")
@@ -98,8 +102,12 @@ class TabularModel:
         if not np.isfinite(R).all():
             s, a, t = _first(~np.isfinite(R))
             raise ValueError(f"R[{s}, {a}, {t}] = {R[s, a, t]} is not finite")
-        if (initial < 0).any() or abs(initial.sum() - 1.0) > ROW_SUM_ATOL:
-            raise ValueError(f"initial must be a distribution over the {S} states, got {initial}")
+        bad_start = ~np.isfinite(initial) | (initial < 0)
+        if bad_start.any():
+            s = int(np.flatnonzero(bad_start)[0])
+            raise ValueError(f"initial[{s}] = {initial[s]} is not a probability")
+        if abs(initial.sum() - 1.0) > ROW_SUM_ATOL:
+            raise ValueError(f"initial sums to {float(initial.sum()):.12g}, not 1")
         empty = ~mask.any(axis=1) & ~terminal
         if empty.any():
             raise ValueError(f"action_mask leaves non-terminal state {_first(empty)[0]} no action")

@@ -19,6 +19,10 @@ import pytest
         ("RLBasics/RecyclingRobot-v0", {"beta": -1}, ValueError, "beta"),
         ("RLBasics/GridWorld-v0", {"gamma": 1.1}, ValueError, r"gamma must be in \[0, 1\]"),
         ("RLBasics/CliffRoom-v0", {"gamma": -0.5}, ValueError, "gamma"),
+        ("RLBasics/RobotRoom-v0", {"step_reward": float("nan")}, ValueError, "step_reward must"),
+        ("RLBasics/CliffRoom-v0", {"red_reward": "a lot"}, ValueError, "red_reward must be"),
+        ("RLBasics/GridWorld-v0", {"a_reward": float("inf")}, ValueError, "a_reward must be"),
+        ("RLBasics/RecyclingRobot-v0", {"rescue_reward": None}, ValueError, "rescue_reward"),
         # maps
         ("RLBasics/CliffRoom-v0", {"desc": ["...G"]}, ValueError, "exactly one start 'S'"),
         ("RLBasics/CliffRoom-v0", {"desc": ["S..."]}, ValueError, "at least one goal 'G'"),

@@ -71,6 +71,11 @@ def test_solve_with_gamma_kwargs_and_policy_iteration(capsys):
     assert data["method"] == "pi" and data["gamma"] == 0.9
 
 
+def test_solve_accepts_the_module_prefix(capsys):
+    data = json.loads(run(capsys, "solve", "rl_envs:RLBasics/CliffRoom-v0", "--json"))
+    assert data["V"][10] == -8.0
+
+
 def test_masked_actions_are_null_in_json(capsys):
     data = json.loads(run(capsys, "solve", "RLBasics/RecyclingRobot-v0", "--json"))
     assert data["Q"][0][2] is None
@@ -85,6 +90,8 @@ def test_masked_actions_are_null_in_json(capsys):
         (["solve", "RLBasics/GridWorld-v0", "--gamma", "1"], "no policy reaches a terminal state"),
         (["solve", "RLBasics/GridWorld-v0", "--gamma", "2"], r"gamma must be in \[0, 1\]"),
         (["solve", "RLBasics/GridWorld-v0", "-k", "nope=1"], "nope"),
+        (["solve", "RLBasics/RobotRoom-v0", "-k", "p_intended=2"], "p_intended must be in"),
+        (["solve", "RLBasics/CliffRoom-v0", "-k", "desc=['SX', '.G']"], "unknown character"),
     ],
 )
 def test_errors_are_one_clear_line(argv, match):

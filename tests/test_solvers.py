@@ -45,10 +45,13 @@ def random_mdp(seed, S, A, *, n_terminal=0, masked=False, episodic=False):
 
 
 def assert_solvers_agree(m, gamma, atol):
+    raw = value_iteration(m, gamma=gamma, tol=1e-12, exact=False)
     vi = value_iteration(m, gamma=gamma, tol=1e-12)
     qvi = q_value_iteration(m, gamma=gamma, tol=1e-12)
     pi = policy_iteration(m, gamma=gamma)
+    np.testing.assert_allclose(raw.V, pi.V, atol=atol)
     np.testing.assert_allclose(vi.V, pi.V, atol=atol)
+    np.testing.assert_array_equal(vi.policy, pi.policy)  # one tie-break for both
     np.testing.assert_allclose(qvi.Q, pi.Q, atol=atol)
     np.testing.assert_allclose(vi.Q, pi.Q, atol=atol)
     # the greedy policy of either is optimal: its exact value is V*
@@ -254,3 +257,68 @@ def test_solution_arrays_are_read_only():
     sol = value_iteration(random_mdp(0, 3, 2), gamma=0.9)
     for arr in (sol.V, sol.Q, sol.policy):
         assert not arr.flags.writeable
+
+
+def _loop_or_exit(loop_reward):
+    """State 0: action 0 loops (paying ``loop_reward``), action 1 exits paying -1."""
+    P = np.zeros((2, 2, 2))
+    P[0, 0, 0] = P[0, 1, 1] = 1.0
+    P[1, :, 1] = 1.0
+    R = np.zeros_like(P)
+    R[0, 0, 0], R[0, 1, 1] = loop_reward, -1.0
+    return TabularModel(P=P, R=R, terminal=[False, True], initial=[1.0, 0.0])
+
+
+def test_a_free_loop_that_beats_every_exit_is_a_clear_error():
+    # γ = 1: looping forever for free (0) beats exiting (-1); no terminating policy is optimal
+    m = _loop_or_exit(0.0)
+    with pytest.raises(ImproperPolicyError, match="attained only by never terminating"):
+        value_iteration(m, gamma=1.0)
+    # policy iteration evaluates only terminating policies, and the free loop only ties
+    # with the exit's value (-1) there, so it stays with the exit
+    sol = policy_iteration(m, gamma=1.0)
+    assert sol.V[0] == -1.0 and sol.policy[0] == 1
+
+
+def test_a_paying_loop_makes_policy_iteration_say_so():
+    with pytest.raises(ImproperPolicyError, match="improved its way to a policy that never"):
+        policy_iteration(_loop_or_exit(0.5), gamma=1.0)
+
+
+def test_free_ties_prefer_the_policy_that_terminates():
+    # everything costs 0: every policy that reaches the goal is optimal, and the lowest
+    # action index ("up" into the wall) never does; the solvers return one that terminates
+    env = gym.make("RLBasics/CliffRoom-v0", step_reward=0, red_reward=0).unwrapped
+    for solver in (value_iteration, policy_iteration, q_value_iteration):
+        sol = solver(env.model, gamma=1.0)
+        np.testing.assert_array_equal(sol.V, 0.0)
+        np.testing.assert_array_equal(policy_evaluation(env.model, sol.policy, gamma=1.0), 0.0)
+
+
+def test_value_iteration_decides_ties_on_exact_values():
+    # γ = 0.99: the raw iterate is off by up to tol·γ/(1-γ), more than the tie tolerance;
+    # the exact final evaluation still finds the tie that policy iteration finds
+    P = np.zeros((2, 2, 2))
+    P[0, 0, 0] = 1.0  # stay and earn 1 per step: 1 / (1 - 0.99) = 100
+    P[0, 1, 1] = 1.0  # or move to 1 and earn 1 + 0.99 · 100 there: also 100
+    P[1, :, 1] = 1.0
+    R = np.ones_like(P)
+    m = TabularModel(P=P, R=R, terminal=[False, False], initial=[1.0, 0.0])
+    raw = value_iteration(m, gamma=0.99, tol=1e-9, exact=False)
+    vi = value_iteration(m, gamma=0.99, tol=1e-9)
+    pi = policy_iteration(m, gamma=0.99)
+    assert abs(raw.V[0] - 100) > 1e-9
+    np.testing.assert_array_equal(vi.optimal_actions, pi.optimal_actions)
+    assert vi.optimal_actions[0].all()
+    np.testing.assert_allclose(vi.V, 100.0, atol=1e-10)
+
+
+@pytest.mark.parametrize("policy0", [np.full(3, 1.9), np.eye(2)[[0, 1, 0]], np.zeros(4, int)])
+def test_policy_iteration_rejects_a_malformed_start_policy(policy0):
+    with pytest.raises(ValueError, match="policy0 must be"):
+        policy_iteration(random_mdp(0, 3, 2), gamma=0.9, policy0=policy0)
+
+
+def test_value_iteration_rejects_non_finite_start_values():
+    with pytest.raises(ValueError, match="V0 must be finite"):
+        value_iteration(random_mdp(0, 3, 2), gamma=0.9, V0=[0.0, np.nan, 0.0])

@@ -75,7 +75,8 @@ class TabularEnv(gym.Env[int, int]):
         # of successors of any row), sorted, with a cumulative distribution to search.
         P = model.P
         K = int((P > 0).sum(axis=2).max())
-        order = np.argsort(-P, axis=2, kind="stable")[:, :, :K]
+        # copied: a view would keep the whole (S, A, S) index array alive
+        order = np.argsort(-P, axis=2, kind="stable")[:, :, :K].copy()
         prob = np.take_along_axis(P, order, axis=2)
         cdf = np.cumsum(prob, axis=2)
         # from the last positive entry on, the cdf is exactly 1: rounding can never make a
@@ -145,9 +146,20 @@ class TabularEnv(gym.Env[int, int]):
         return self.layout.to_grid(values)
 
 
+def check_reward(name: str, value: float) -> float:
+    """Validate a reward constructor argument (a finite number), naming it in the error."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value}")
+    return value
+
+
 def check_range(name: str, value: float, low: float, high: float) -> float:
     """Validate a probability-like constructor argument, naming it in the error."""
-    value = float(value)
+    value = check_reward(name, value)
     if not low <= value <= high:
         raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
     return value

@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from rl_envs.envs.base import TabularEnv
+from rl_envs.envs.base import TabularEnv, check_reward
 from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
 from rl_envs.model import TabularModel
 
@@ -33,6 +33,8 @@ def cliff_room_model(
     for any other (``.``, ``S``, ``G``). A move into a wall or off the grid stays, and pays
     for the cell it stays in. Goal cells ``G`` are absorbing and end the episode.
     """
+    step_reward = check_reward("step_reward", step_reward)
+    red_reward = check_reward("red_reward", red_reward)
     layout = GridLayout.parse(desc, allowed=_ALLOWED)
     n_start, n_goal = len(layout.states_with("S")), len(layout.states_with("G"))
     if n_start != 1 or n_goal < 1:
@@ -42,7 +44,7 @@ def cliff_room_model(
         )
     S = layout.n_states
     nxt, _ = layout.moves()
-    cost = np.where(layout.chars == "R", float(red_reward), float(step_reward))
+    cost = np.where(layout.chars == "R", red_reward, step_reward)
     P = np.zeros((S, 4, S))
     R = np.zeros((S, 4, S))
     s_idx, a_idx = np.indices(nxt.shape)

@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from rl_envs.envs.base import TabularEnv
+from rl_envs.envs.base import TabularEnv, check_reward
 from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
 from rl_envs.model import TabularModel
 
@@ -34,6 +34,9 @@ def gridworld_model(
     ``b`` (B') paying ``b_reward``; elsewhere a move off the grid (or into ``#``) leaves the
     state unchanged and pays ``off_grid_reward``, and every other move pays 0.
     """
+    a_reward = check_reward("a_reward", a_reward)
+    b_reward = check_reward("b_reward", b_reward)
+    off_grid_reward = check_reward("off_grid_reward", off_grid_reward)
     layout = GridLayout.parse(desc, allowed=".#AaBb")
     for src, dst in (("A", "a"), ("B", "b")):
         n_src, n_dst = len(layout.states_with(src)), len(layout.states_with(dst))

@@ -7,7 +7,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from rl_envs.envs.base import TabularEnv, check_range
+from rl_envs.envs.base import TabularEnv, check_range, check_reward
 from rl_envs.envs.grid import GridLayout
 from rl_envs.model import TabularModel
 
@@ -39,6 +39,9 @@ def recycling_robot_model(
     """
     alpha = check_range("alpha", alpha, 0.0, 1.0)
     beta = check_range("beta", beta, 0.0, 1.0)
+    r_search = check_reward("r_search", r_search)
+    r_wait = check_reward("r_wait", r_wait)
+    rescue_reward = check_reward("rescue_reward", rescue_reward)
     P = np.zeros((2, 3, 2))
     R = np.zeros((2, 3, 2))
     P[HIGH, SEARCH] = alpha, 1.0 - alpha

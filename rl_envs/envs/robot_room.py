@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from rl_envs.envs.base import TabularEnv, check_range
+from rl_envs.envs.base import TabularEnv, check_range, check_reward
 from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
 from rl_envs.model import TabularModel
 
@@ -36,6 +36,9 @@ def robot_room_model(
     (``pit_reward``), and both end the episode.
     """
     p_intended = check_range("p_intended", p_intended, 0.0, 1.0)
+    step_reward = check_reward("step_reward", step_reward)
+    goal_reward = check_reward("goal_reward", goal_reward)
+    pit_reward = check_reward("pit_reward", pit_reward)
     layout = GridLayout.parse(desc, allowed=_ALLOWED)
     if len(layout.states_with("S")) != 1:
         raise ValueError(

@@ -63,7 +63,8 @@ class Solution:
     Attributes:
         V: ``(S,)`` optimal state values.
         Q: ``(S, A)`` optimal action values; ``-inf`` for unavailable actions.
-        policy: ``(S,)`` a deterministic optimal policy (lowest action index among ties).
+        policy: ``(S,)`` a deterministic optimal policy: the lowest action index among ties,
+            except that under γ = 1 a tie that terminates is preferred to one that loops.
         iterations: sweeps (value iteration) or improvement steps (policy iteration).
         gamma: the discount the solution is for.
     """
@@ -292,16 +293,24 @@ def value_iteration(
     tol: float = 1e-10,
     max_iterations: int = 100_000,
     V0: ArrayLike | None = None,
+    exact: bool = True,
 ) -> Solution:
     """Optimal values by value iteration (Sutton & Barto, section 4.4).
 
     Synchronous sweeps ``v ← max_a [r + γ P v]`` from ``V0`` (zeros) until the largest change
-    in a sweep is below ``tol``. For γ < 1 the result is then within ``tol·γ/(1-γ)`` of v*.
-    ``Q``, the greedy ``policy`` and ``iterations`` (sweeps done) are reported.
+    in a sweep is below ``tol``; the iterate is then within ``tol·γ/(1-γ)`` of v*.
+    ``iterations`` reports the sweeps done.
+
+    With ``exact=True`` (the default) the greedy policy of the last iterate is then evaluated
+    exactly; when one improvement step confirms it optimal (no action better by more than
+    :data:`TIE_ATOL`), ``V`` and ``Q`` are its exact values, so ties between actions are
+    decided on exact numbers rather than on an iterate that is off by up to
+    ``tol·γ/(1-γ)``. ``exact=False`` returns the raw iterate.
 
     With γ = 1 the iteration converges when every improper policy has value -∞ (each step
     costs something); if it does not converge in ``max_iterations`` sweeps, or some state can
-    never reach a terminal one, a clear error says so.
+    never reach a terminal one, a clear error says so. Among tied optimal actions the
+    returned policy is one that terminates (a reward-free loop can tie with the way out).
     """
     gamma = _check_gamma(gamma)
     tol = _check_positive("tol", tol)
@@ -314,6 +323,8 @@ def value_iteration(
     V = np.zeros(model.n_states) if V0 is None else np.array(V0, dtype=np.float64)
     if V.shape != (model.n_states,):
         raise ValueError(f"V0 must have shape ({model.n_states},), got {V.shape}")
+    if not np.isfinite(V).all():
+        raise ValueError("V0 must be finite")
     V[model.terminal] = 0.0
     for k in range(1, max_iterations + 1):
         Q = _backup(model, V, gamma, r)
@@ -321,8 +332,7 @@ def value_iteration(
         delta = np.max(np.abs(V_new - V))
         V = V_new
         if delta < tol:
-            Q = _backup(model, V, gamma, r)
-            return Solution(V=V, Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
+            return _finish(model, _backup(model, V, gamma, r), gamma, k, exact=exact)
     hint = (
         " With gamma=1 this means some policy collects unbounded reward without terminating."
         if gamma == 1.0
@@ -364,9 +374,7 @@ def q_value_iteration(
         delta = np.max(np.abs(Q_new[available] - Q[available]))
         Q = Q_new
         if delta < tol:
-            return Solution(
-                V=Q.max(axis=1), Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma
-            )
+            return _finish(model, Q, gamma, k, exact=False)
     if raise_on_max:
         raise ConvergenceError(
             f"Q-value iteration did not reach tol={tol} in max_iterations={max_iterations}"
@@ -377,16 +385,20 @@ def q_value_iteration(
     )
 
 
-def _proper_policy(model: TabularModel) -> NDArray[np.int64]:
+def _proper_policy(
+    model: TabularModel, allowed: NDArray[np.bool_] | None = None
+) -> NDArray[np.int64]:
     """A deterministic policy that terminates from every state (exists unless stuck states).
 
     ``d(s)`` = fewest steps with which some policy can reach a terminal state with positive
     probability; choosing in each state an action that can move to a state with smaller ``d``
     gives a policy under which a terminal state is reachable from everywhere. Computed by
-    relaxation, one array expression per layer.
+    relaxation, one array expression per layer. ``allowed`` (``(S, A)`` bool) restricts the
+    actions further, e.g. to the optimal ones.
     """
     S = model.n_states
-    can = (model.P > 0) & model.action_mask[:, :, None]  # (S, A, S)
+    allowed = model.action_mask if allowed is None else allowed & model.action_mask
+    can = (model.P > 0) & allowed[:, :, None]  # (S, A, S)
     d = np.where(model.terminal, 0.0, np.inf)
     for _ in range(S):
         via = np.where(can, d[None, None, :], np.inf).min(axis=2)  # (S, A)
@@ -395,7 +407,46 @@ def _proper_policy(model: TabularModel) -> NDArray[np.int64]:
             break
         d = d_new
     via = np.where(can, d[None, None, :], np.inf).min(axis=2)
-    return np.argmin(np.where(model.action_mask, via, np.inf), axis=1).astype(np.int64)
+    return np.argmin(np.where(allowed, via, np.inf), axis=1).astype(np.int64)
+
+
+def _terminating_greedy(
+    model: TabularModel, Q: NDArray[np.float64], gamma: float
+) -> NDArray[np.int64]:
+    """The greedy policy (lowest index among ties); under γ = 1, in states where that policy
+    would never terminate, a tied optimal action that does."""
+    policy = greedy_policy(Q)
+    if gamma < 1.0:
+        return policy
+    rows = np.arange(model.n_states)
+    stuck = _improper_states(model.P[rows, policy], model.terminal)
+    if not stuck.size:
+        return policy
+    way_out = _proper_policy(model, optimal_actions(Q))
+    policy[stuck] = way_out[stuck]
+    still = _improper_states(model.P[rows, policy], model.terminal)
+    if still.size:
+        shown = ", ".join(str(s) for s in still[:10])
+        raise ImproperPolicyError(
+            f"with gamma=1 the optimal values are attained only by never terminating from "
+            f"state(s) {shown} (a loop without cost is as good as every way out). "
+            "Use gamma < 1, or make every step cost something."
+        )
+    return policy
+
+
+def _finish(
+    model: TabularModel, Q: NDArray[np.float64], gamma: float, iterations: int, *, exact: bool
+) -> Solution:
+    policy = _terminating_greedy(model, Q, gamma)
+    V = Q.max(axis=1)
+    if exact:
+        V_pi = policy_evaluation(model, policy, gamma=gamma)
+        Q_pi = action_values(model, V_pi, gamma=gamma)
+        if np.all(Q_pi.max(axis=1) <= V_pi + TIE_ATOL):  # no improving action: optimal
+            V, Q = V_pi, Q_pi
+            policy = _terminating_greedy(model, Q, gamma)
+    return Solution(V=V, Q=Q, policy=policy, iterations=iterations, gamma=gamma)
 
 
 def policy_iteration(
@@ -419,19 +470,34 @@ def policy_iteration(
         if stuck.size:
             _raise_improper(stuck, "any")
     if policy0 is not None:
-        policy = np.array(policy0, dtype=np.int64)
-        policy_matrix(model, policy)  # validates shape, range and mask
+        policy = np.asarray(policy0)
+        if policy.shape != (model.n_states,) or not np.issubdtype(policy.dtype, np.integer):
+            raise ValueError(
+                f"policy0 must be ({model.n_states},) action indices, got shape "
+                f"{policy.shape} of {policy.dtype}"
+            )
+        policy_matrix(model, policy)  # validates range and mask
+        policy = policy.astype(np.int64)
     elif gamma == 1.0:
         policy = _proper_policy(model)
     else:
         policy = np.argmax(model.action_mask, axis=1).astype(np.int64)
     rows = np.arange(model.n_states)
     for k in range(1, max_iterations + 1):
-        V = policy_evaluation(model, policy, gamma=gamma)
+        try:
+            V = policy_evaluation(model, policy, gamma=gamma)
+        except ImproperPolicyError as exc:
+            raise ImproperPolicyError(
+                f"policy iteration improved its way to a policy that never terminates: {exc} "
+                "With gamma=1 the optimum is then unbounded (a loop that pays) or not "
+                "attained by terminating."
+            ) from None
         Q = action_values(model, V, gamma=gamma)
         keep = Q[rows, policy] >= Q.max(axis=1) - TIE_ATOL
         new = np.where(keep, policy, greedy_policy(Q))
         if np.array_equal(new, policy):
-            return Solution(V=V, Q=Q, policy=greedy_policy(Q), iterations=k, gamma=gamma)
+            # report the same tie-break as value iteration; any tie is optimal
+            policy = _terminating_greedy(model, Q, gamma)
+            return Solution(V=V, Q=Q, policy=policy, iterations=k, gamma=gamma)
         policy = new
     raise ConvergenceError(f"policy iteration did not stabilise in {max_iterations} steps")

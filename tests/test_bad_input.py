@@ -52,3 +52,9 @@ def test_bad_env_arguments(env_id, kwargs, error, match):
 def test_a_wall_only_room_has_no_states():
     with pytest.raises(ValueError, match="exactly one start"):
         gym.make("RLBasics/CliffRoom-v0", desc=["##", "##"])
+
+
+def test_a_room_too_big_for_a_dense_model_is_refused_before_allocating():
+    desc = ["S" + "." * 79] + ["." * 80] * 78 + ["." * 79 + "G"]
+    with pytest.raises(ValueError, match="6400 free cells: its dense model would need"):
+        gym.make("RLBasics/CliffRoom-v0", desc=desc)

@@ -42,11 +42,9 @@ def cliff_room_model(
             f"desc must have exactly one start 'S' and at least one goal 'G'; "
             f"got {n_start} 'S' and {n_goal} 'G'"
         )
-    S = layout.n_states
     nxt, _ = layout.moves()
     cost = np.where(layout.chars == "R", red_reward, step_reward)
-    P = np.zeros((S, 4, S))
-    R = np.zeros((S, 4, S))
+    P, R = layout.dense_arrays()
     s_idx, a_idx = np.indices(nxt.shape)
     P[s_idx, a_idx, nxt] = 1.0
     R[s_idx, a_idx, nxt] = cost[nxt]

@@ -19,6 +19,8 @@ UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 ACTION_NAMES = ("up", "right", "down", "left")
 ARROWS = "↑→↓←"
 _STEP = np.array([(-1, 0), (0, 1), (1, 0), (0, -1)])
+#: Largest dense P plus R a grid builder will allocate (bytes).
+DENSE_LIMIT_BYTES = 2 * 2**30
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +94,22 @@ class GridLayout:
         stay = np.broadcast_to(np.arange(self.n_states)[:, None], nxt.shape)
         return np.where(bumped, stay, nxt), bumped
 
+    def dense_arrays(self, n_actions: int = 4) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Zeroed ``(P, R)`` of shape ``(S, A, S)`` for this room.
+
+        Models are dense for now, so their size grows as S²: a room whose P and R would
+        exceed :data:`DENSE_LIMIT_BYTES` (about 5,800 free cells) is refused with a clear
+        error instead of exhausting memory.
+        """
+        S = self.n_states
+        need = 2 * S * n_actions * S * 8
+        if need > DENSE_LIMIT_BYTES:
+            raise ValueError(
+                f"desc has {S} free cells: its dense model would need {need / 2**30:.1f} GiB "
+                f"(limit {DENSE_LIMIT_BYTES / 2**30:.0f} GiB, about 5,800 cells)"
+            )
+        return np.zeros((S, n_actions, S)), np.zeros((S, n_actions, S))
+
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` ``(S,)`` as the picture: row 0 on top, NaN on walls."""
         values = np.asarray(values, dtype=np.float64)
@@ -120,8 +138,8 @@ class GridLayout:
         for ch, rgb in palette.items():
             img[grid == ch] = rgb
         img = np.repeat(np.repeat(img, cell, axis=0), cell, axis=1)
-        img[::cell, :] = 0
-        img[:, ::cell] = 0
+        img[::cell, :] = img[-1, :] = 0
+        img[:, ::cell] = img[:, -1] = 0
         r, c = self.cells[agent]
         yy, xx = np.ogrid[:cell, :cell]
         disc = (yy - cell / 2 + 0.5) ** 2 + (xx - cell / 2 + 0.5) ** 2 <= (cell * 0.3) ** 2

@@ -52,8 +52,7 @@ def gridworld_model(
         for s, t in zip(layout.states_with(src), layout.states_with(dst), strict=True):
             nxt[s] = t
             rew[s] = float(value)
-    P = np.zeros((S, 4, S))
-    R = np.zeros((S, 4, S))
+    P, R = layout.dense_arrays()
     s_idx, a_idx = np.indices(nxt.shape)
     P[s_idx, a_idx, nxt] = 1.0
     R[s_idx, a_idx, nxt] = rew

@@ -48,16 +48,16 @@ def robot_room_model(
         raise ValueError("desc must have at least one terminal cell '+' or '-'")
     S = layout.n_states
     nxt, _ = layout.moves()
-    P = np.zeros((S, 4, S))
+    P, R = layout.dense_arrays()
     s_idx, a_idx = np.indices(nxt.shape)
     p_side = (1.0 - p_intended) / 2.0
     for turn, p in ((0, p_intended), (1, p_side), (-1, p_side)):
         # np.add.at: two slips may land on the same cell (both into walls: stay)
         np.add.at(P, (s_idx, a_idx, nxt[:, (np.arange(4) + turn) % 4]), p)
     bonus = np.zeros(S)
-    bonus[layout.states_with("+")] = float(goal_reward)
-    bonus[layout.states_with("-")] = float(pit_reward)
-    R = np.broadcast_to(float(step_reward) + bonus, (S, 4, S)).copy()
+    bonus[layout.states_with("+")] = goal_reward
+    bonus[layout.states_with("-")] = pit_reward
+    R[...] = step_reward + bonus  # paid on every transition into t
     terminal = np.isin(layout.chars, ["+", "-"])
     P[terminal] = 0.0
     P[terminal, :, terminal] = 1.0  # absorbing with zero reward

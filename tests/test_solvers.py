@@ -322,3 +322,16 @@ def test_policy_iteration_rejects_a_malformed_start_policy(policy0):
 def test_value_iteration_rejects_non_finite_start_values():
     with pytest.raises(ValueError, match="V0 must be finite"):
         value_iteration(random_mdp(0, 3, 2), gamma=0.9, V0=[0.0, np.nan, 0.0])
+
+
+def test_finite_horizon_evaluation():
+    m = gym.make("RLBasics/CliffRoom-v0").unwrapped.model
+    always_up = np.zeros(m.n_states, dtype=int)
+    # never terminating: H steps of -1 (bumping into the top wall, or walking up the column)
+    np.testing.assert_allclose(policy_evaluation(m, always_up, gamma=1.0, horizon=7)[0], -7.0)
+    assert policy_evaluation(m, always_up, gamma=1.0, horizon=0)[0] == 0.0
+    # a proper policy's long-horizon value is its infinite-horizon value
+    sol = policy_iteration(m, gamma=1.0)
+    np.testing.assert_allclose(policy_evaluation(m, sol.policy, gamma=1.0, horizon=50), sol.V)
+    with pytest.raises(ValueError, match="horizon must be a non-negative integer"):
+        policy_evaluation(m, always_up, gamma=1.0, horizon=-1)

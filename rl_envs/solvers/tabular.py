@@ -232,6 +232,7 @@ def policy_evaluation(
     method: str = "exact",
     theta: float = 1e-10,
     max_iterations: int = 100_000,
+    horizon: int | None = None,
 ) -> NDArray[np.float64]:
     """State values ``v_π`` of ``policy`` (``(S,)`` actions or ``(S, A)`` probabilities).
 
@@ -241,14 +242,27 @@ def policy_evaluation(
     below ``theta`` (Sutton & Barto, section 4.1), raising :class:`ConvergenceError` after
     ``max_iterations`` sweeps.
 
+    ``horizon=H`` gives instead the exact expected return of the first ``H`` steps,
+    ``Σ_{k<H} (γ P_π)^k r_π`` (the value an episode truncated after ``H`` steps collects);
+    it is finite for every policy, including one that never terminates under γ = 1.
+
     Raises:
-        ImproperPolicyError: ``gamma == 1`` and the policy does not terminate from every state.
+        ImproperPolicyError: ``gamma == 1``, no ``horizon``, and the policy does not
+            terminate from every state.
     """
     gamma = _check_gamma(gamma)
     pi = policy_matrix(model, policy)
     P_pi = np.einsum("sat,sa->st", model.P, pi)
     r_pi = np.einsum("sa,sa->s", model.reward, pi)
     live = ~model.terminal
+    if horizon is not None:
+        if int(horizon) != horizon or horizon < 0:
+            raise ValueError(f"horizon must be a non-negative integer, got {horizon!r}")
+        r_pi[model.terminal] = 0.0
+        V = np.zeros(model.n_states)
+        for _ in range(int(horizon)):
+            V = r_pi + gamma * (P_pi @ V)
+        return V
     if gamma == 1.0:
         improper = _improper_states(P_pi, model.terminal)
         if improper.size:

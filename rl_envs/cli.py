@@ -16,6 +16,7 @@ import numpy as np
 import rl_envs
 from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import policy_iteration, value_iteration
+from rl_envs.text import format_grid, policy_symbols, symbol_grid
 
 
 def _parse_kwarg(text: str) -> tuple[str, Any]:
@@ -40,30 +41,6 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> TabularEnv:
     if not isinstance(env, TabularEnv):
         raise SystemExit(f"rlbasics: {env_id} has no tabular model to solve")
     return env
-
-
-def format_grid(grid: np.ndarray, fmt: str = "{:8.3f}", blank: str = "#") -> str:
-    """A 2-D array as aligned text; NaN cells (walls) print as ``blank``."""
-    width = len(fmt.format(0.0))
-    lines = []
-    for row in grid:
-        cells = [
-            blank.rjust(width) if isinstance(v, float) and np.isnan(v) else fmt.format(v)
-            for v in row
-        ]
-        lines.append(" ".join(cells))
-    return "\n".join(lines)
-
-
-def policy_symbols(env: TabularEnv, optimal: np.ndarray) -> np.ndarray:
-    """One string per cell: the symbols of every optimal action ('·' for terminal states)."""
-    symbols = np.array(list(env.action_symbols))
-    labels = ["".join(symbols[row]) for row in optimal]
-    labels = ["·" if term else lab for lab, term in zip(labels, env.model.terminal, strict=True)]
-    grid = np.full(env.layout.shape, "#", dtype=object)
-    cells = env.layout.cells
-    grid[cells[:, 0], cells[:, 1]] = labels
-    return grid
 
 
 def cmd_envs(args: argparse.Namespace) -> int:
@@ -120,12 +97,47 @@ def cmd_solve(args: argparse.Namespace) -> int:
     print("\nV* (row 0 on top, # = wall)")
     print(format_grid(env.to_grid(sol.V)))
     print("\noptimal actions (all that tie; · = terminal)")
-    symbols = policy_symbols(env, optimal)
-    width = max(len(s) for s in symbols.ravel())
-    print("\n".join(" ".join(s.rjust(max(width, 2)) for s in row) for row in symbols))
+    print(symbol_grid(policy_symbols(env, optimal)))
     legend = ", ".join(f"{s} {n}" for s, n in zip(env.action_symbols, names, strict=True))
     print(f"\n{legend}")
     print(f"expected return from the start distribution: {env.model.initial @ sol.V:.6g}")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    try:
+        from baselines import ALGOS, compare
+    except ImportError as exc:
+        raise SystemExit(
+            f"rlbasics compare needs the baselines extra ({exc.name} is missing): "
+            "pip install -c constraints.txt -e '.[baselines]'"
+        ) from None
+    if args.algo not in ALGOS:
+        raise SystemExit(f"rlbasics: unknown algo {args.algo!r}; known: {', '.join(ALGOS)}")
+    try:
+        result = compare(
+            args.env_id,
+            algo=args.algo,
+            timesteps=args.timesteps,
+            seed=args.seed,
+            out=args.out,
+            hyperparams=args.hyperparams,
+            eval_freq=args.eval_freq,
+            progress_bar=not args.no_progress,
+        )
+    except (ValueError, TypeError, OSError) as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0
+    print(result.report)
+    print()
+    print(result.summary())
+    if args.out:
+        print(
+            f"\nwrote {args.out}/: model.zip, result.json, report.txt, values.png, curve.png, "
+            "progress.csv"
+        )
     return 0
 
 
@@ -159,6 +171,35 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("compare", help="train a learner and judge it against the exact truth")
+    p.add_argument("env_id", help="e.g. RLBasics/GridWorld-v0")
+    p.add_argument("--algo", default="dqn", help="dqn (default), ppo or a2c")
+    p.add_argument(
+        "--timesteps",
+        type=int,
+        default=None,
+        help="training budget (default: the shipped hyperparameters' n_timesteps)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--out", default=None, help="directory for the model, result.json, report and PNG figures"
+    )
+    p.add_argument(
+        "--hyperparams",
+        default=None,
+        metavar="FILE",
+        help="an rl-zoo3 YAML file (default: baselines/hyperparams/ALGO.yml)",
+    )
+    p.add_argument(
+        "--eval-freq",
+        type=int,
+        default=None,
+        help="steps between exact evaluations (default: budget / 50)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_compare)
     return parser
 
 

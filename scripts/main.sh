@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
-# Set up (if needed) and run the main job: the exact solution of every lecture env.
+# Set up (if needed) and run the main job: train DQN on Sutton & Barto's gridworld with the
+# shipped hyperparameters and compare what it learned with the exact optimum.
+# Extra arguments go to `rlbasics compare` (e.g. --out runs/gridworld --seed 1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
-for env_id in $(.venv/bin/python -c "import rl_envs; print(' '.join(rl_envs.ENV_IDS))"); do
-    .venv/bin/rlbasics solve "$env_id"
-    echo
-done
+bash scripts/setup.sh baselines
+.venv/bin/rlbasics compare RLBasics/GridWorld-v0 --algo dqn "$@"

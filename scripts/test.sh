@@ -3,6 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh test
-.venv/bin/ruff check rl_envs tests
-.venv/bin/ruff format --check --quiet rl_envs tests
+.venv/bin/ruff check rl_envs baselines tests benchmarks
+.venv/bin/ruff format --check --quiet rl_envs baselines tests benchmarks
 .venv/bin/python -m pytest "$@"

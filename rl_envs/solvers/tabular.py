@@ -36,6 +36,7 @@ __all__ = [
     "Solution",
     "action_values",
     "greedy_policy",
+    "improper_states",
     "optimal_actions",
     "policy_evaluation",
     "policy_iteration",
@@ -166,6 +167,12 @@ def _improper_states(P_pi: NDArray[np.float64], terminal: NDArray[np.bool_]) -> 
     ok = np.zeros(S + 1, bool)
     ok[reached] = True
     return np.flatnonzero(~ok[:S])
+
+
+def improper_states(model: TabularModel, policy: ArrayLike) -> NDArray[np.intp]:
+    """States from which ``policy`` never reaches a terminal state (empty if it is proper)."""
+    pi = policy_matrix(model, policy)
+    return _improper_states(np.einsum("sat,sa->st", model.P, pi), model.terminal)
 
 
 def _raise_improper(states: NDArray[np.intp], who: str) -> None:

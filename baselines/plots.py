@@ -1,0 +1,93 @@
+"""PNG figures of a comparison (matplotlib, headless)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from baselines.truth import Judgement, TabularTruth
+
+if TYPE_CHECKING:
+    from baselines.compare import Comparison
+
+
+def _heatmap(ax, truth: TabularTruth, values: np.ndarray, actions: np.ndarray, title: str):
+    env = truth.env
+    grid = env.to_grid(values)
+    finite = grid[np.isfinite(grid)]
+    im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=finite.min(), vmax=finite.max())
+    symbols = np.array(list(env.action_symbols))
+    for s, (r, c) in enumerate(env.layout.cells):
+        label = "·" if env.model.terminal[s] else "".join(symbols[actions[s]])
+        ax.text(
+            c, r, f"{label}\n{values[s]:.2f}", ha="center", va="center", fontsize=8, color="white"
+        )
+    ax.set_title(title, fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    return im
+
+
+def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None:
+    """Exact V* with every optimal action, beside the learned values with the greedy action."""
+    a = judgement.arrays
+    greedy = np.zeros_like(truth.solution.optimal_actions)
+    greedy[np.arange(len(a["greedy"])), a["greedy"]] = True
+    panels = [("V* and all optimal actions (exact)", a["V_star"], truth.solution.optimal_actions)]
+    if "V_hat" in a:
+        panels.append(("learned V̂ and greedy action", a["V_hat"], greedy))
+    if "V_pi" in a:
+        panels.append(("exact V^π of the learned policy", a["V_pi"], greedy))
+    rows, cols = truth.env.layout.shape
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 0.4 + 3.2 * rows / cols))
+    for ax, (title, values, actions) in zip(np.atleast_1d(axes), panels, strict=True):
+        fig.colorbar(_heatmap(ax, truth, values, actions, title), ax=ax, shrink=0.8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+def curve_figure(result: Comparison, path: Path) -> None:
+    """Exact normalised score and value error against training steps, optimum as a line."""
+    steps = [row["timesteps"] for row in result.curve]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+    top.plot(steps, [row["normalized_score"] for row in result.curve], label="greedy policy")
+    if "normalized_score_stochastic" in result.curve[0]:
+        top.plot(
+            steps,
+            [row["normalized_score_stochastic"] for row in result.curve],
+            label="stochastic policy",
+        )
+    top.plot(
+        steps,
+        [row["policy_agreement"] for row in result.curve],
+        lw=0.8,
+        alpha=0.7,
+        label="policy agreement",
+    )
+    top.axhline(1.0, color="k", lw=0.8, ls="--", label="optimum (exact)")
+    top.axhline(0.0, color="grey", lw=0.8, ls=":", label="uniform random")
+    top.set_ylabel("normalised score")
+    top.set_ylim(bottom=max(-1.0, min(0.0, top.get_ylim()[0])))
+    top.legend(fontsize=8)
+    top.set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
+    bottom.semilogy(
+        steps, [max(row["value_error_max"], 1e-12) for row in result.curve], label="value error max"
+    )
+    bottom.semilogy(
+        steps,
+        [max(row["value_error_mean"], 1e-12) for row in result.curve],
+        label="value error mean",
+    )
+    bottom.set_xlabel("environment steps")
+    bottom.set_ylabel("|V̂ − V|")
+    bottom.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)

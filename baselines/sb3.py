@@ -1,0 +1,237 @@
+"""Stable-Baselines3 agents on RLBasics envs: shipped hyperparameters, training, and exact
+read-out of what the networks learned.
+
+Hyperparameters live in ``baselines/hyperparams/{dqn,ppo}.yml`` in rl-zoo3's format, keyed by
+env id, so ``python -m rl_zoo3.train --algo dqn --env RLBasics/GridWorld-v0 --gym-packages
+rl_envs -conf baselines/hyperparams/dqn.yml`` trains with the same settings.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+from stable_baselines3 import A2C, DQN, PPO
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import Logger, configure
+
+from baselines.truth import Judgement, Learned, TabularTruth
+
+#: The SB3 algorithms ``compare`` can train, by the name users type.
+SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
+#: rl-zoo3 keys that configure the run rather than the algorithm.
+_RUN_KEYS = {"n_timesteps", "policy", "n_envs"}
+#: rl-zoo3 keys this runner does not implement (rejected rather than silently ignored).
+_UNSUPPORTED = {"normalize", "frame_stack", "env_wrapper", "callback", "vec_env_wrapper"}
+
+
+# ---------------------------------------------------------------------------- hyperparameters
+def hyperparams_file(algo: str) -> Path:
+    """The shipped rl-zoo3 file for ``algo``."""
+    return Path(str(resources.files("baselines") / "hyperparams" / f"{algo}.yml"))
+
+
+def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The rl-zoo3 entry for ``env_id`` in ``path`` (default: the shipped file for ``algo``).
+
+    An env without an entry gets SB3's defaults (``policy: MlpPolicy``, the env's γ is
+    still set by the caller), reported as ``{}``.
+    """
+    path = hyperparams_file(algo) if path is None else Path(path)
+    if not path.is_file():
+        return {}
+    table = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(table, dict):
+        raise ValueError(f"{path}: expected a mapping of env ids to hyperparameters")
+    entry = table.get(env_id, {})
+    if not isinstance(entry, dict):
+        raise ValueError(f"{path}: the entry for {env_id!r} must be a mapping")
+    unsupported = sorted(_UNSUPPORTED & set(entry))
+    if unsupported:
+        raise ValueError(f"{path}: {env_id}: keys {unsupported} are not supported here")
+    return dict(entry)
+
+
+def _linear(initial: float) -> Callable[[float], float]:
+    # rl-zoo3's "lin_X": X at the start, decaying linearly to 0 (progress_remaining 1 -> 0)
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+def _policy_kwargs(text: str | dict) -> dict[str, Any]:
+    """rl-zoo3 writes policy_kwargs as ``"dict(net_arch=[64, 64])"``: parse it without eval."""
+    if isinstance(text, dict):
+        return text
+    node = ast.parse(str(text), mode="eval").body
+    if not (isinstance(node, ast.Call) and getattr(node.func, "id", None) == "dict"):
+        raise ValueError(f"policy_kwargs must look like dict(key=value, ...), got {text!r}")
+    if node.args:
+        raise ValueError(f"policy_kwargs takes keyword arguments only, got {text!r}")
+    return {kw.arg: ast.literal_eval(kw.value) for kw in node.keywords}
+
+
+def algo_kwargs(entry: dict[str, Any]) -> dict[str, Any]:
+    """An rl-zoo3 entry turned into keyword arguments of the SB3 constructor."""
+    kwargs = {k: v for k, v in entry.items() if k not in _RUN_KEYS}
+    for key in ("learning_rate", "clip_range"):
+        value = kwargs.get(key)
+        if isinstance(value, str) and value.startswith("lin_"):
+            kwargs[key] = _linear(float(value[4:]))
+    if "policy_kwargs" in kwargs:
+        kwargs["policy_kwargs"] = _policy_kwargs(kwargs["policy_kwargs"])
+    return kwargs
+
+
+# ---------------------------------------------------------------------------- read-out
+def read_tabular(agent: BaseAlgorithm, n_states: int) -> Learned:
+    """Everything the agent's networks say about every state, exactly (no sampling).
+
+    DQN: ``q_net`` on each state (SB3 one-hot encodes the Discrete observation inside the
+    network) gives ``Q``. Actor-critics (PPO, A2C): the actor's action distribution gives
+    ``probs`` and the critic gives ``V``.
+    """
+    obs, _ = agent.policy.obs_to_tensor(np.arange(n_states))
+    with torch.no_grad():
+        if isinstance(agent, DQN):
+            return Learned(Q=agent.q_net(obs).cpu().numpy().astype(np.float64))
+        dist = agent.policy.get_distribution(obs)
+        probs = dist.distribution.probs.cpu().numpy().astype(np.float64)
+        values = agent.policy.predict_values(obs).cpu().numpy()[:, 0].astype(np.float64)
+    # float32 softmax rows are normalised in float64 so that they are exact distributions
+    return Learned(V=values, probs=probs / probs.sum(axis=1, keepdims=True))
+
+
+# ---------------------------------------------------------------------------- training
+class GroundTruthCallback(BaseCallback):
+    """Judges the agent against the exact truth every ``eval_freq`` environment steps.
+
+    Each evaluation records ``truth/<metric>`` for every numeric metric (value error, policy
+    agreement, the exact normalised score, ...) in SB3's logger and dumps it at the current
+    timestep, so stdout, CSV and TensorBoard outputs all get a learning curve against the
+    exact optimum. The same rows are kept in :attr:`history`; :attr:`steps_to_optimal` is
+    the first evaluated timestep at which the greedy policy was optimal (``None`` if never).
+    """
+
+    def __init__(self, truth: TabularTruth, eval_freq: int = 1000, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if int(eval_freq) < 1:
+            raise ValueError(f"eval_freq must be a positive integer, got {eval_freq!r}")
+        self.truth = truth
+        self.eval_freq = int(eval_freq)
+        self.history: list[dict[str, Any]] = []
+        self.steps_to_optimal: int | None = None
+        self.last: Judgement | None = None
+        self._last_eval = -1
+
+    def evaluate(self) -> Judgement:
+        judgement = self.truth.judge(read_tabular(self.model, self.truth.model.n_states))
+        row = {"timesteps": int(self.num_timesteps)}
+        for key, value in judgement.metrics.items():
+            if isinstance(value, int | float):
+                row[key] = value
+                self.logger.record(f"truth/{key}", value)
+        self.logger.dump(self.num_timesteps)
+        self.history.append(row)
+        if self.steps_to_optimal is None and self.truth.reached_optimum(judgement):
+            self.steps_to_optimal = int(self.num_timesteps)
+        self.last = judgement
+        self._last_eval = self.num_timesteps
+        return judgement
+
+    def _on_training_start(self) -> None:
+        self.evaluate()
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps - self._last_eval >= self.eval_freq:
+            self.evaluate()
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._last_eval != self.num_timesteps:
+            self.evaluate()
+
+
+class ProgressCallback(BaseCallback):
+    """A tqdm bar on stderr (stdout stays clean for ``--json``), showing the exact score."""
+
+    def __init__(self, total: int, truth_cb: GroundTruthCallback | None = None) -> None:
+        super().__init__()
+        self.total = total
+        self.truth_cb = truth_cb
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+
+        # disable=None: drawn on a terminal only, so logs and CI output stay readable
+        self.bar = tqdm(
+            total=self.total, file=sys.stderr, unit="step", dynamic_ncols=True, disable=None
+        )
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.training_env.num_envs)
+        if self.truth_cb is not None and self.truth_cb.history:
+            last = self.truth_cb.history[-1]
+            self.bar.set_postfix(
+                score=f"{last['normalized_score']:.3f}",
+                agree=f"{last['policy_agreement']:.2f}",
+                refresh=False,
+            )
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def make_agent(
+    algo: str,
+    env_id: str,
+    *,
+    gamma: float,
+    seed: int,
+    hyperparams: dict[str, Any],
+    log_dir: str | Path | None = None,
+    verbose: int = 0,
+) -> BaseAlgorithm:
+    """An SB3 agent on a vectorised ``env_id`` with ``hyperparams`` (an rl-zoo3 entry).
+
+    ``gamma`` is the env's textbook discount; an entry that sets another one is rejected,
+    since the exact truth it is judged against uses the env's. The logger writes CSV (and
+    stdout if ``verbose``) into ``log_dir`` and nothing anywhere else: SB3 otherwise makes
+    a folder in the system temp dir.
+    """
+    if algo not in SB3_ALGOS:
+        raise ValueError(f"algo must be one of {sorted(SB3_ALGOS)}, got {algo!r}")
+    entry = dict(hyperparams)
+    if "gamma" in entry and abs(float(entry["gamma"]) - gamma) > 1e-12:
+        raise ValueError(
+            f"hyperparameters for {env_id} set gamma={entry['gamma']}, but the exact truth "
+            f"uses the env's gamma={gamma}"
+        )
+    entry["gamma"] = gamma
+    torch.set_num_threads(1)  # fastest for small MLPs on few cores
+    venv = make_vec_env(env_id, n_envs=int(entry.get("n_envs", 1)), seed=seed)
+    agent = SB3_ALGOS[algo](
+        entry.get("policy", "MlpPolicy"),
+        venv,
+        seed=seed,
+        device="cpu",
+        verbose=verbose,
+        **algo_kwargs(entry),
+    )
+    formats = (["stdout"] if verbose else []) + (["csv"] if log_dir is not None else [])
+    if log_dir is None:
+        agent.set_logger(Logger(folder=None, output_formats=[]))
+    else:
+        agent.set_logger(configure(str(log_dir), formats))
+    return agent

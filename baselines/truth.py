@@ -1,0 +1,244 @@
+"""Exact truth for judging learners: what an agent learned, held against the exact solution.
+
+A *truth* knows an environment's exact optimum and turns whatever a learner exposes into a
+:class:`Judgement`: a flat dict of metrics (the keys ``rlbasics compare --json`` prints)
+plus the arrays behind them. :func:`compare <baselines.compare.compare>` only talks to
+this interface, so systems with another notion of truth (a bandit's q*, the LQ system's
+Riccati solution) plug in with their own ``truth_for`` entry instead of a second code path.
+
+For tabular envs, :class:`TabularTruth` judges *learned estimates* (action values ``Q̂``,
+state values ``V̂``, a policy ``π(a|s)``) exactly, by policy evaluation on the model:
+there is no Monte Carlo noise in any number it reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rl_envs import TabularModel
+from rl_envs.envs.base import TabularEnv
+from rl_envs.solvers import (
+    ImproperPolicyError,
+    Solution,
+    improper_states,
+    policy_evaluation,
+    policy_iteration,
+)
+from rl_envs.text import format_grid, policy_symbols, symbol_grid
+
+
+@dataclass(frozen=True)
+class Learned:
+    """What a learner exposes about one tabular env, every array indexed by state.
+
+    Attributes:
+        Q: ``(S, A)`` learned action values (DQN, Q-learning), or None.
+        V: ``(S,)`` learned state values (a critic, TD prediction), or None.
+        probs: ``(S, A)`` the learner's own action distribution (PPO), or None; when None
+            the learner's policy is greedy in ``Q``.
+    """
+
+    Q: NDArray[np.float64] | None = None
+    V: NDArray[np.float64] | None = None
+    probs: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """Metrics (JSON-ready floats and ints) and the arrays they were computed from."""
+
+    metrics: dict[str, Any]
+    arrays: dict[str, NDArray] = field(default_factory=dict)
+
+
+class Truth(Protocol):
+    """What :func:`~baselines.compare.compare` needs from a system's exact solution."""
+
+    def judge(self, learned: Any) -> Judgement: ...
+
+    def report(self, judgement: Judgement) -> str: ...
+
+
+def _masked_argmax(x: NDArray[np.float64], mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    # lowest index among exact ties, over available actions only
+    return np.argmax(np.where(mask, x, -np.inf), axis=1).astype(np.int64)
+
+
+@dataclass(frozen=True)
+class TabularTruth:
+    """The exact solution of a tabular env, and exact judging of learned estimates.
+
+    Conventions (also in the README):
+
+    * The learner's *greedy* policy takes, in each state, the available action with the
+      largest learned ``Q`` (or ``probs``); it is what a mask-aware deployment would do.
+    * A *stochastic* policy (``probs``) is evaluated as the environment executes it,
+      including any probability it puts on unavailable actions (which then do what the
+      model's ``P`` says: the recycling robot's recharge-in-high waits).
+    * Under γ = 1 a learned policy that never terminates from some state has no finite
+      value; it is then evaluated over the env's time limit (``horizon``), and
+      ``improper_states`` counts the states it never leaves the room from.
+    * ``value_error_*`` compare a learner's values with what they estimate: ``V*`` for
+      value-based learners (from ``Q``), ``V^π`` of the learner's own policy for a critic
+      that comes with ``probs`` (an actor-critic's critic evaluates its actor).
+    """
+
+    env: TabularEnv
+    gamma: float
+    horizon: int
+    solution: Solution
+    return_optimal: float
+    return_uniform: float
+
+    @classmethod
+    def from_env(cls, env: Any, gamma: float | None = None) -> TabularTruth:
+        base = getattr(env, "unwrapped", env)
+        if not isinstance(base, TabularEnv):
+            raise TypeError(
+                f"{type(base).__name__} has no exact tabular model (env.unwrapped.model); "
+                "compare needs an RLBasics tabular env or a system with its own truth"
+            )
+        spec = getattr(env, "spec", None) or getattr(base, "spec", None)
+        horizon = getattr(spec, "max_episode_steps", None) or 1000
+        gamma = base.gamma if gamma is None else float(gamma)
+        model = base.model
+        sol = policy_iteration(model, gamma=gamma)
+        uniform = model.action_mask / model.action_mask.sum(axis=1, keepdims=True)
+        v_uniform = _evaluate(model, uniform, gamma, horizon)[0]
+        return cls(
+            env=base,
+            gamma=gamma,
+            horizon=int(horizon),
+            solution=sol,
+            return_optimal=float(model.initial @ sol.V),
+            return_uniform=float(model.initial @ v_uniform),
+        )
+
+    @property
+    def model(self) -> TabularModel:
+        return self.env.model
+
+    # ------------------------------------------------------------------ judging
+    def normalized_score(self, J: float) -> float:
+        """(J(π) − J(uniform)) / (J(π*) − J(uniform)): 1 for optimal, 0 for uniform random."""
+        span = self.return_optimal - self.return_uniform
+        if abs(span) < 1e-12:  # every policy is as good as random: nothing to learn
+            return 1.0
+        return (J - self.return_uniform) / span
+
+    def judge(self, learned: Learned) -> Judgement:
+        m, sol = self.model, self.solution
+        live = ~m.terminal
+        mask = m.action_mask
+        if learned.Q is None and learned.probs is None:
+            raise ValueError("learned needs Q (a value-based learner) or probs (a policy)")
+        scores = np.asarray(learned.Q if learned.probs is None else learned.probs, dtype=float)
+        greedy = _masked_argmax(scores, mask)
+        V_greedy, improper = _evaluate(m, greedy, self.gamma, self.horizon)
+        J_greedy = float(m.initial @ V_greedy)
+        agree = sol.optimal_actions[np.arange(m.n_states), greedy]
+        metrics: dict[str, Any] = {
+            "policy_agreement": float(agree[live].mean()),
+            "policy_value_gap_max": float(np.max(sol.V[live] - V_greedy[live])),
+            "normalized_score": self.normalized_score(J_greedy),
+            "return_greedy": J_greedy,
+            "return_optimal": self.return_optimal,
+            "return_uniform": self.return_uniform,
+            "improper_states": improper,
+            "wrong_states": [int(s) for s in np.flatnonzero(live & ~agree)],
+        }
+        arrays: dict[str, NDArray] = {"V_star": sol.V, "greedy": greedy, "V_greedy": V_greedy}
+
+        if learned.Q is not None:
+            Q = np.where(mask, np.asarray(learned.Q, dtype=float), -np.inf)
+            V_hat = Q.max(axis=1)
+            q_err = np.abs(Q - sol.Q)[live[:, None] & mask]
+            rows = np.flatnonzero(live)
+            signed = Q[rows, greedy[rows]] - sol.Q[rows, greedy[rows]]
+            metrics.update(
+                q_error_max=float(q_err.max()),
+                q_error_mean=float(q_err.mean()),
+                signed_q_error_mean=float(signed.mean()),
+            )
+            arrays.update(Q_hat=Q, Q_star=sol.Q)
+            target = sol.V
+        if learned.probs is not None:
+            probs = np.asarray(learned.probs, dtype=float)
+            V_pi, improper_pi = _evaluate(m, probs, self.gamma, self.horizon, executed=True)
+            J_pi = float(m.initial @ V_pi)
+            metrics.update(
+                normalized_score_stochastic=self.normalized_score(J_pi),
+                return_stochastic=J_pi,
+                stochastic_policy_value_gap_max=float(np.max(sol.V[live] - V_pi[live])),
+                improper_states_stochastic=improper_pi,
+            )
+            arrays.update(probs=probs, V_pi=V_pi)
+            target = V_pi
+        if learned.V is not None or learned.Q is not None:
+            V_hat = np.asarray(learned.V, dtype=float) if learned.V is not None else V_hat
+            err = (V_hat - target)[live]
+            metrics.update(
+                value_error_max=float(np.abs(err).max()),
+                value_error_mean=float(np.abs(err).mean()),
+                value_error_signed_mean=float(err.mean()),
+                value_error_vs_optimal_max=float(np.abs(V_hat - sol.V)[live].max()),
+            )
+            arrays.update(V_hat=V_hat)
+        return Judgement(metrics=metrics, arrays=arrays)
+
+    def reached_optimum(self, judgement: Judgement) -> bool:
+        """Greedy policy optimal in every state and within 1% of the optimal return."""
+        m = judgement.metrics
+        return m["policy_agreement"] == 1.0 and m["normalized_score"] >= 0.99
+
+    # ------------------------------------------------------------------ text
+    def report(self, judgement: Judgement) -> str:
+        """Text grids: exact vs learned values, then all optimal vs the learned greedy actions."""
+        env, a = self.env, judgement.arrays
+        values = [("V* (exact)", format_grid(env.to_grid(a["V_star"])))]
+        if "V_hat" in a:
+            values.append(("V̂ (learned)", format_grid(env.to_grid(a["V_hat"]))))
+        if "V_pi" in a:
+            values.append(("V^π (exact, learned π)", format_grid(env.to_grid(a["V_pi"]))))
+        greedy = np.zeros_like(self.solution.optimal_actions)
+        greedy[np.arange(len(a["greedy"])), a["greedy"]] = True
+        policies = [
+            ("optimal actions", symbol_grid(policy_symbols(env, self.solution.optimal_actions))),
+            ("learned greedy", symbol_grid(policy_symbols(env, greedy))),
+        ]
+        return _side_by_side(values) + "\n\n" + _side_by_side(policies)
+
+
+def _evaluate(
+    model: TabularModel, policy: NDArray, gamma: float, horizon: int, *, executed: bool = False
+) -> tuple[NDArray[np.float64], int]:
+    """Exact value of ``policy``; over ``horizon`` steps if it never terminates (γ = 1).
+
+    ``executed=True`` evaluates a stochastic policy as the env executes it: probability on
+    unavailable actions does what the model's ``P`` says for them.
+    """
+    if executed and not model.action_mask.all():
+        model = TabularModel(P=model.P, R=model.R, terminal=model.terminal, initial=model.initial)
+    try:
+        return policy_evaluation(model, policy, gamma=gamma), 0
+    except ImproperPolicyError:
+        stuck = improper_states(model, policy)
+        return policy_evaluation(model, policy, gamma=gamma, horizon=horizon), int(stuck.size)
+
+
+def _side_by_side(blocks: list[tuple[str, str]], gap: int = 4) -> str:
+    columns = [[title, *text.splitlines()] for title, text in blocks]
+    widths = [max(len(line) for line in col) for col in columns]
+    height = max(len(col) for col in columns)
+    lines = []
+    for i in range(height):
+        cells = [
+            (col[i] if i < len(col) else "").ljust(w)
+            for col, w in zip(columns, widths, strict=True)
+        ]
+        lines.append((" " * gap).join(cells).rstrip())
+    return "\n".join(lines)

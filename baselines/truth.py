@@ -156,7 +156,8 @@ class TabularTruth:
         if learned.Q is not None:
             Q = np.where(mask, np.asarray(learned.Q, dtype=float), -np.inf)
             V_hat = Q.max(axis=1)
-            q_err = np.abs(Q - sol.Q)[live[:, None] & mask]
+            pairs = live[:, None] & mask
+            q_err = np.abs(Q[pairs] - sol.Q[pairs])
             rows = np.flatnonzero(live)
             signed = Q[rows, greedy[rows]] - sol.Q[rows, greedy[rows]]
             metrics.update(

@@ -1,5 +1,15 @@
+import atexit
+import os
+import shutil
+import tempfile
+
 import gymnasium as gym
 import pytest
+
+# torch keeps a compile cache in the system temp dir; give it a folder this run owns
+_TORCH_CACHE = tempfile.mkdtemp(prefix="rlbasics-tests-torch-")
+os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", _TORCH_CACHE)
+atexit.register(shutil.rmtree, _TORCH_CACHE, ignore_errors=True)
 
 import rl_envs
 

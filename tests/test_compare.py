@@ -1,0 +1,207 @@
+"""``compare`` and ``rlbasics compare``: keys, files, callbacks, errors; slow: reaching optima."""
+
+import csv
+import json
+import os
+import tempfile
+
+import numpy as np
+import pytest
+
+import baselines
+from baselines import REQUIRED_KEYS, compare
+from baselines.compare import atomic_write
+from rl_envs.cli import main
+
+TINY = {"learning_starts": 50, "buffer_size": 1000, "batch_size": 16}
+
+
+@pytest.fixture(autouse=True)
+def private_tempdir(tmp_path, monkeypatch):
+    """Point the system temp dir at a folder of the test's own, and check it stays empty:
+    SB3 would make a log folder there if its logger were not configured."""
+    systmp = tmp_path / "systmp"
+    systmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(systmp))
+    yield
+    assert os.listdir(systmp) == []
+
+
+@pytest.mark.parametrize(
+    ("env_id", "algo"),
+    [
+        ("RLBasics/GridWorld-v0", "dqn"),
+        ("RLBasics/RecyclingRobot-v0", "ppo"),
+        ("RLBasics/CliffRoom-v0", "a2c"),
+    ],
+)
+def test_tiny_budget_returns_every_key(env_id, algo):
+    overrides = TINY if algo == "dqn" else {"n_steps": 32, "n_envs": 1}
+    if algo == "ppo":
+        overrides = {**overrides, "batch_size": 32}
+    result = compare(env_id, algo=algo, timesteps=300, seed=1, hyperparams=overrides, eval_freq=100)
+    d = result.to_dict()
+    for key in REQUIRED_KEYS:
+        assert key in d, key
+    assert d["env_id"] == env_id and d["algo"] == algo and d["timesteps"] == 300
+    assert 0.0 <= d["policy_agreement"] <= 1.0
+    assert d["wall_seconds"] > 0
+    assert [row["timesteps"] for row in d["curve"]][0] == 0
+    assert d["curve"][-1]["timesteps"] >= 300
+    json.dumps(d)  # JSON-ready
+    assert "V* (exact)" in result.report and "learned greedy" in result.report
+    assert "policy agreement" in result.summary()
+
+
+def test_out_gets_every_artefact_and_the_callback_logs_csv(tmp_path):
+    out = tmp_path / "run"
+    compare(
+        "RLBasics/GridWorld-v0",
+        algo="dqn",
+        timesteps=400,
+        seed=0,
+        out=out,
+        hyperparams=TINY,
+        eval_freq=200,
+    )
+    names = sorted(p.name for p in out.iterdir())
+    assert names == [
+        "curve.png",
+        "model.zip",
+        "progress.csv",
+        "report.txt",
+        "result.json",
+        "values.png",
+    ]
+    data = json.loads((out / "result.json").read_text())
+    assert data["timesteps"] == 400
+    with open(out / "progress.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert "truth/normalized_score" in rows[0] and "truth/policy_agreement" in rows[0]
+    assert len([r for r in rows if r["truth/policy_agreement"]]) >= 3  # at 0, 200, 400
+    assert (out / "values.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from stable_baselines3 import DQN
+
+    DQN.load(out / "model.zip", device="cpu")
+
+
+def test_atomic_write_leaves_nothing_behind_on_failure(tmp_path):
+    tmp_path = tmp_path / "out"
+    tmp_path.mkdir()
+    target = tmp_path / "result.json"
+
+    def boom(path):
+        path.write_text("half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, boom)
+    assert list(tmp_path.iterdir()) == []
+    atomic_write(target, lambda p: p.write_text("whole"))
+    assert target.read_text() == "whole" and list(tmp_path.iterdir()) == [target]
+
+
+def test_unwritable_out_fails_before_training(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("training started")
+
+    monkeypatch.setattr("baselines.sb3.make_agent", no_training)
+    with pytest.raises(OSError, match="not a writable directory"):
+        compare("RLBasics/GridWorld-v0", algo="dqn", out=blocker / "sub")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"env_id": "RLBasics/Nope-v0"}, ValueError, "unknown env id.*RLBasics/GridWorld-v0"),
+        ({"algo": "sac"}, ValueError, r"algo must be one of \['dqn', 'ppo', 'a2c'\]"),
+        ({"env_id": "CartPole-v1"}, TypeError, "no exact tabular model"),
+        ({"hyperparams": {"gamma": 0.5}}, ValueError, "the exact truth uses the env's gamma=0.9"),
+        ({"timesteps": 0}, ValueError, "timesteps must be a positive integer"),
+    ],
+)
+def test_bad_input(kwargs, error, match):
+    kwargs = {"env_id": "RLBasics/GridWorld-v0", "algo": "dqn", **kwargs}
+    with pytest.raises(error, match=match):
+        compare(kwargs.pop("env_id"), **kwargs)
+
+
+def test_unsupported_rl_zoo_keys_are_rejected(tmp_path):
+    conf = tmp_path / "dqn.yml"
+    conf.write_text("RLBasics/GridWorld-v0:\n  normalize: true\n")
+    with pytest.raises(ValueError, match=r"\['normalize'\] are not supported"):
+        compare("RLBasics/GridWorld-v0", algo="dqn", hyperparams=conf)
+
+
+def test_cli_json_round_trips(capsys):
+    argv = [
+        "compare",
+        "RLBasics/RecyclingRobot-v0",
+        "--algo",
+        "dqn",
+        "--timesteps",
+        "200",
+        "--seed",
+        "2",
+        "--json",
+        "--no-progress",
+        "--eval-freq",
+        "100",
+    ]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["seed"] == 2 and data["algo"] == "dqn"
+    for key in REQUIRED_KEYS:
+        assert key in data
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["compare", "RLBasics/GridWorld-v0", "--algo", "sac"], "unknown algo 'sac'; known: dqn"),
+        (["compare", "RLBasics/Nope-v0"], "unknown env id"),
+        (["compare", "CartPole-v1"], "no exact tabular model"),
+    ],
+)
+def test_cli_errors(argv, match):
+    with pytest.raises(SystemExit, match=match):
+        main(argv)
+
+
+def test_the_callback_is_exported_lazily():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    assert issubclass(baselines.GroundTruthCallback, BaseCallback)
+
+
+def test_shipped_hyperparameters_use_each_envs_gamma():
+    import gymnasium as gym
+    import yaml
+
+    from baselines.sb3 import hyperparams_file
+
+    for algo in ("dqn", "ppo"):
+        table = yaml.safe_load(hyperparams_file(algo).read_text())
+        for env_id, entry in table.items():
+            assert entry["gamma"] == gym.make(env_id).unwrapped.gamma, (algo, env_id)
+
+
+# ---------------------------------------------------------------------------- slow
+@pytest.mark.slow
+def test_dqn_reaches_the_gridworld_optimum():
+    result = compare("RLBasics/GridWorld-v0", algo="dqn", seed=0)
+    assert result.metrics["policy_agreement"] == 1.0
+    assert result.metrics["normalized_score"] >= 0.99
+    assert result.steps_to_optimal is not None
+
+
+@pytest.mark.slow
+def test_ppo_reaches_the_recycling_robot_optimum():
+    result = compare("RLBasics/RecyclingRobot-v0", algo="ppo", seed=0)
+    assert result.metrics["policy_agreement"] == 1.0
+    assert result.metrics["normalized_score"] >= 0.99
+    assert result.metrics["normalized_score_stochastic"] >= 0.99
+    np.testing.assert_array_equal(result.judgement.arrays["greedy"], [0, 2])

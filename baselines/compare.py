@@ -190,8 +190,9 @@ def compare(
         seed: seeds the agent and the environments.
         out: a directory for the SB3 zip, ``result.json``, ``report.txt``, ``values.png``,
             ``curve.png`` and SB3's ``progress.csv``; checked for writability first.
-        hyperparams: an rl-zoo3 YAML file to read the entry from, or a dict of overrides
-            applied on top of the shipped entry.
+        hyperparams: an rl-zoo3 YAML file to read the entry from, a dict of overrides
+            applied on top of the shipped entry, or ``"defaults"``: SB3's defaults (only γ
+            set to the env's) with the shipped entry's budget.
         eval_freq: steps between exact evaluations (default: 1/50 of the budget).
         progress_bar: draw a tqdm bar on stderr.
         verbose: SB3's verbosity (1: its log table on stdout).
@@ -216,6 +217,9 @@ def compare(
 
     if isinstance(hyperparams, dict):
         entry = {**load_hyperparams(algo, env_id), **hyperparams}
+    elif hyperparams == "defaults":
+        shipped = load_hyperparams(algo, env_id)
+        entry = {"n_timesteps": shipped["n_timesteps"]} if "n_timesteps" in shipped else {}
     else:
         entry = load_hyperparams(algo, env_id, hyperparams)
     budget = int(timesteps if timesteps is not None else entry.get("n_timesteps", 100_000))

@@ -69,8 +69,34 @@ def _linear(initial: float) -> Callable[[float], float]:
     return schedule
 
 
+#: Names rl-zoo3 files use inside policy_kwargs, e.g. ``activation_fn=nn.ReLU``.
+_TORCH_PREFIXES = {
+    "nn": torch.nn,
+    "th.nn": torch.nn,
+    "torch.nn": torch.nn,
+    "th.optim": torch.optim,
+    "torch.optim": torch.optim,
+}
+
+
+def _value(node: ast.expr, text: str) -> Any:
+    if isinstance(node, ast.Attribute):  # nn.ReLU, th.optim.SGD, ...
+        prefix = ast.unparse(node.value)
+        module = _TORCH_PREFIXES.get(prefix)
+        if module is None or not hasattr(module, node.attr):
+            raise ValueError(f"policy_kwargs: unknown name {ast.unparse(node)!r} in {text!r}")
+        return getattr(module, node.attr)
+    if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "dict" and not node.args:
+        return {kw.arg: _value(kw.value, text) for kw in node.keywords}
+    return ast.literal_eval(node)
+
+
 def _policy_kwargs(text: str | dict) -> dict[str, Any]:
-    """rl-zoo3 writes policy_kwargs as ``"dict(net_arch=[64, 64])"``: parse it without eval."""
+    """rl-zoo3 writes policy_kwargs as ``"dict(net_arch=[64, 64], activation_fn=nn.ReLU)"``.
+
+    Parsed without ``eval``: literals, nested ``dict(...)``, and torch names under ``nn.``,
+    ``th.nn.``, ``th.optim.`` (and ``torch.``) only.
+    """
     if isinstance(text, dict):
         return text
     node = ast.parse(str(text), mode="eval").body
@@ -78,7 +104,7 @@ def _policy_kwargs(text: str | dict) -> dict[str, Any]:
         raise ValueError(f"policy_kwargs must look like dict(key=value, ...), got {text!r}")
     if node.args:
         raise ValueError(f"policy_kwargs takes keyword arguments only, got {text!r}")
-    return {kw.arg: ast.literal_eval(kw.value) for kw in node.keywords}
+    return _value(node, str(text))
 
 
 def algo_kwargs(entry: dict[str, Any]) -> dict[str, Any]:

@@ -11,7 +11,7 @@ _TORCH_CACHE = tempfile.mkdtemp(prefix="rlbasics-tests-torch-")
 os.environ.setdefault("TORCHINDUCTOR_CACHE_DIR", _TORCH_CACHE)
 atexit.register(shutil.rmtree, _TORCH_CACHE, ignore_errors=True)
 
-import rl_envs
+import rl_envs  # noqa: E402  (after the environment above, before anything imports torch)
 
 #: Every spec this package registers: the conformance tests cover a new env the moment it
 #: is registered.

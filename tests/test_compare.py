@@ -46,7 +46,7 @@ def test_tiny_budget_returns_every_key(env_id, algo):
     assert d["env_id"] == env_id and d["algo"] == algo and d["timesteps"] == 300
     assert 0.0 <= d["policy_agreement"] <= 1.0
     assert d["wall_seconds"] > 0
-    assert [row["timesteps"] for row in d["curve"]][0] == 0
+    assert d["curve"][0]["timesteps"] == 0
     assert d["curve"][-1]["timesteps"] >= 300
     json.dumps(d)  # JSON-ready
     assert "V* (exact)" in result.report and "learned greedy" in result.report
@@ -205,3 +205,23 @@ def test_ppo_reaches_the_recycling_robot_optimum():
     assert result.metrics["normalized_score"] >= 0.99
     assert result.metrics["normalized_score_stochastic"] >= 0.99
     np.testing.assert_array_equal(result.judgement.arrays["greedy"], [0, 2])
+
+
+def test_rl_zoo_policy_kwargs_are_parsed_without_eval():
+    import torch
+
+    from baselines.sb3 import _policy_kwargs, algo_kwargs
+
+    kw = _policy_kwargs(
+        "dict(net_arch=dict(pi=[64], vf=[64]), activation_fn=nn.ReLU, optimizer_class=th.optim.SGD)"
+    )
+    assert kw == {
+        "net_arch": {"pi": [64], "vf": [64]},
+        "activation_fn": torch.nn.ReLU,
+        "optimizer_class": torch.optim.SGD,
+    }
+    for bad in ("dict(x=os.system)", "__import__('os')", "dict(1)"):
+        with pytest.raises(ValueError):
+            _policy_kwargs(bad)
+    schedule = algo_kwargs({"learning_rate": "lin_0.01"})["learning_rate"]
+    assert schedule(1.0) == pytest.approx(0.01) and schedule(0.5) == pytest.approx(0.005)

@@ -206,15 +206,8 @@ def compare(
 
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
-    try:
-        env = gym.make(env_id)
-    except gym.error.Error as exc:
-        raise ValueError(
-            f"unknown env id {env_id!r} ({exc}); known: {', '.join(rl_envs.ENV_IDS)}"
-        ) from None
-    truth = truth_for(env)
-    out = None if out is None else check_writable(out)
-
+    if env_id not in gym.registry:
+        raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}")
     if isinstance(hyperparams, dict):
         entry = {**load_hyperparams(algo, env_id), **hyperparams}
     elif hyperparams == "defaults":
@@ -222,6 +215,9 @@ def compare(
         entry = {"n_timesteps": shipped["n_timesteps"]} if "n_timesteps" in shipped else {}
     else:
         entry = load_hyperparams(algo, env_id, hyperparams)
+    # the truth is the env the agent trains on, including any env_kwargs of the entry
+    truth = truth_for(gym.make(env_id, **(entry.get("env_kwargs") or {})))
+    out = None if out is None else check_writable(out)
     budget = int(timesteps if timesteps is not None else entry.get("n_timesteps", 100_000))
     if budget < 1:
         raise ValueError(f"timesteps must be a positive integer, got {timesteps!r}")

@@ -29,7 +29,7 @@ from baselines.truth import Judgement, Learned, TabularTruth
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
 #: rl-zoo3 keys that configure the run rather than the algorithm.
-_RUN_KEYS = {"n_timesteps", "policy", "n_envs"}
+_RUN_KEYS = {"n_timesteps", "policy", "n_envs", "env_kwargs"}
 #: rl-zoo3 keys this runner does not implement (rejected rather than silently ignored).
 _UNSUPPORTED = {"normalize", "frame_stack", "env_wrapper", "callback", "vec_env_wrapper"}
 
@@ -246,7 +246,12 @@ def make_agent(
         )
     entry["gamma"] = gamma
     torch.set_num_threads(1)  # fastest for small MLPs on few cores
-    venv = make_vec_env(env_id, n_envs=int(entry.get("n_envs", 1)), seed=seed)
+    venv = make_vec_env(
+        env_id,
+        n_envs=int(entry.get("n_envs", 1)),
+        seed=seed,
+        env_kwargs=entry.get("env_kwargs") or None,
+    )
     agent = SB3_ALGOS[algo](
         entry.get("policy", "MlpPolicy"),
         venv,

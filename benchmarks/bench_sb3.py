@@ -17,12 +17,17 @@ from concurrent.futures import ProcessPoolExecutor
 import rl_envs
 
 
-def run(job: tuple[str, str, int, str]) -> dict:
+def run(job: tuple[str, str, int, str, int | None]) -> dict:
     from baselines import compare
 
-    env_id, algo, seed, which = job
+    env_id, algo, seed, which, cap = job
     hp = None if which == "shipped" else "defaults"
-    result = compare(env_id, algo=algo, seed=seed, hyperparams=hp)
+    budget = None
+    if which == "defaults" and cap is not None:
+        from baselines.sb3 import load_hyperparams
+
+        budget = min(cap, int(load_hyperparams(algo, env_id)["n_timesteps"]))
+    result = compare(env_id, algo=algo, seed=seed, hyperparams=hp, timesteps=budget)
     m = result.metrics
     return {
         "env_id": env_id,
@@ -46,9 +51,19 @@ def main() -> None:
     parser.add_argument("--envs", nargs="+", default=list(rl_envs.ENV_IDS))
     parser.add_argument("--algos", nargs="+", default=["dqn", "ppo"])
     parser.add_argument("--which", nargs="+", default=["shipped", "defaults"])
+    parser.add_argument(
+        "--defaults-cap",
+        type=int,
+        default=None,
+        help="cap the budget of SB3-default runs (they can be slow)",
+    )
     args = parser.parse_args()
     jobs = [
-        (e, a, s, w) for e in args.envs for a in args.algos for w in args.which for s in args.seeds
+        (e, a, s, w, args.defaults_cap)
+        for e in args.envs
+        for a in args.algos
+        for w in args.which
+        for s in args.seeds
     ]
     with ProcessPoolExecutor(args.workers) as pool:
         rows = list(pool.map(run, jobs))

@@ -1,15 +1,71 @@
-# rl-zoo3 format. gamma is each env's textbook discount (the exact truth uses it).
+# DQN on the RLBasics envs, in rl-zoo3's format. gamma is each env's textbook discount (the
+# exact truth uses it). "lin_X" decays linearly from X to 0 over n_timesteps.
+# Measured against the exact optimum: README, "SB3 against the exact optimum".
 RLBasics/GridWorld-v0:
-  n_timesteps: !!float 5e4
+  n_timesteps: !!float 15000
   policy: 'MlpPolicy'
   gamma: 0.9
-  learning_rate: !!float 1e-3
-  buffer_size: 50000
+  policy_kwargs: "dict(net_arch=[64])"
+  learning_rate: lin_0.003
+  buffer_size: 15000
   learning_starts: 1000
-  batch_size: 64
+  batch_size: 128
   train_freq: 1
   gradient_steps: 1
-  target_update_interval: 500
+  target_update_interval: 250
   exploration_fraction: 0.5
-  exploration_final_eps: 0.1
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  exploration_final_eps: 0.2
+
+RLBasics/CliffRoom-v0:
+  n_timesteps: !!float 6000
+  policy: 'MlpPolicy'
+  gamma: 1.0
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.01
+  buffer_size: 6000
+  learning_starts: 1000
+  batch_size: 128
+  train_freq: 1
+  gradient_steps: 1
+  target_update_interval: 250
+  exploration_fraction: 0.5
+  exploration_final_eps: 0.2
+
+RLBasics/RecyclingRobot-v0:
+  n_timesteps: !!float 5000
+  policy: 'MlpPolicy'
+  gamma: 0.9
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.01
+  buffer_size: 5000
+  learning_starts: 1000
+  batch_size: 128
+  train_freq: 1
+  gradient_steps: 1
+  target_update_interval: 250
+  exploration_fraction: 0.5
+  exploration_final_eps: 0.2
+
+# SB3's DQN fits Q with the Huber loss; next to the pit, TD errors exceed its threshold of
+# 1 and the fixed point it settles at ranks state 9's actions wrongly (the smallest gap
+# there is 0.019). Rewards scaled by 0.25 (env_kwargs) keep the errors in the quadratic
+# part: the optimal policy is the same, and the truth is computed for the scaled room.
+# Behaviour is uniformly random throughout (off-policy Q-learning from random data).
+RLBasics/RobotRoom-v0:
+  n_timesteps: !!float 200000
+  policy: 'MlpPolicy'
+  gamma: 1.0
+  env_kwargs:
+    step_reward: -0.01
+    goal_reward: 0.25
+    pit_reward: -0.25
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.005
+  buffer_size: 200000
+  learning_starts: 1000
+  batch_size: 1024
+  train_freq: 4
+  gradient_steps: 1
+  target_update_interval: 1000
+  exploration_initial_eps: 1.0
+  exploration_final_eps: 1.0

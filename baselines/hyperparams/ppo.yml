@@ -1,10 +1,61 @@
-# rl-zoo3 format. gamma is each env's textbook discount (the exact truth uses it).
-RLBasics/RecyclingRobot-v0:
-  n_timesteps: !!float 5e4
+# PPO on the RLBasics envs, in rl-zoo3's format. gamma is each env's textbook discount (the
+# exact truth uses it). "lin_X" decays linearly from X to 0 over n_timesteps.
+# Measured against the exact optimum: README, "SB3 against the exact optimum".
+RLBasics/GridWorld-v0:
+  n_timesteps: !!float 60000
   policy: 'MlpPolicy'
   gamma: 0.9
-  n_envs: 8
-  n_steps: 128
+  n_envs: 16
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  learning_rate: lin_0.001
+  n_steps: 64
   batch_size: 256
   n_epochs: 10
-  learning_rate: !!float 3e-4
+  gae_lambda: 0.95
+  ent_coef: 0.01
+  clip_range: 0.2
+
+RLBasics/CliffRoom-v0:
+  n_timesteps: !!float 30000
+  policy: 'MlpPolicy'
+  gamma: 1.0
+  n_envs: 16
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.01
+  n_steps: 64
+  batch_size: 256
+  n_epochs: 10
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+
+RLBasics/RecyclingRobot-v0:
+  n_timesteps: !!float 60000
+  policy: 'MlpPolicy'
+  gamma: 0.9
+  n_envs: 16
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.01
+  n_steps: 64
+  batch_size: 256
+  n_epochs: 10
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+
+# The hardest: the smallest gap between best and second-best Q* is 0.018 (states 5, 9,
+# 10), and state 9 is rarely visited once the policy is good. Long rollouts, Monte Carlo
+# advantages (gae_lambda 1) and a learning rate annealed to 0 get every state right.
+RLBasics/RobotRoom-v0:
+  n_timesteps: !!float 1000000
+  policy: 'MlpPolicy'
+  gamma: 1.0
+  n_envs: 16
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.02
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 20
+  gae_lambda: 1.0
+  ent_coef: 0.0
+  clip_range: 0.2

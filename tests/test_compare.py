@@ -225,3 +225,29 @@ def test_rl_zoo_policy_kwargs_are_parsed_without_eval():
             _policy_kwargs(bad)
     schedule = algo_kwargs({"learning_rate": "lin_0.01"})["learning_rate"]
     assert schedule(1.0) == pytest.approx(0.01) and schedule(0.5) == pytest.approx(0.005)
+
+
+def test_env_kwargs_of_an_entry_change_the_env_and_its_truth():
+    scaled = {"step_reward": -0.01, "goal_reward": 0.25, "pit_reward": -0.25}
+    result = compare(
+        "RLBasics/RobotRoom-v0",
+        algo="dqn",
+        timesteps=200,
+        seed=0,
+        hyperparams={**TINY, "env_kwargs": scaled},
+        eval_freq=100,
+    )
+    # every reward x 0.25: the optimal values too (Figure 17.3's 0.705 at the start)
+    assert result.metrics["return_optimal"] == pytest.approx(0.25 * 0.7053, abs=2e-4)
+
+
+def test_sb3_defaults_keep_only_the_budget():
+    result = compare(
+        "RLBasics/CliffRoom-v0",
+        algo="dqn",
+        seed=0,
+        hyperparams="defaults",
+        timesteps=100,
+        eval_freq=50,
+    )
+    assert result.hyperparams == {"n_timesteps": 100}

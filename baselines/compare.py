@@ -11,6 +11,7 @@ env's model, never from rollouts.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import tempfile
@@ -206,6 +207,9 @@ def compare(
 
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
+    if ":" in env_id:  # gymnasium's "module:Namespace/Id-v0": import the module, keep the id
+        module, env_id = env_id.split(":", 1)
+        importlib.import_module(module)
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}")
     if isinstance(hyperparams, dict):

@@ -46,9 +46,13 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     An env without an entry gets SB3's defaults (``policy: MlpPolicy``, the env's γ is
     still set by the caller), reported as ``{}``.
     """
-    path = hyperparams_file(algo) if path is None else Path(path)
+    if path is None:
+        path = hyperparams_file(algo)
+        if not path.is_file():  # no shipped file for this algo: SB3's defaults
+            return {}
+    path = Path(path)
     if not path.is_file():
-        return {}
+        raise ValueError(f"hyperparameter file {str(path)!r} does not exist")
     table = yaml.safe_load(path.read_text()) or {}
     if not isinstance(table, dict):
         raise ValueError(f"{path}: expected a mapping of env ids to hyperparameters")

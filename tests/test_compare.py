@@ -251,3 +251,19 @@ def test_sb3_defaults_keep_only_the_budget():
         eval_freq=50,
     )
     assert result.hyperparams == {"n_timesteps": 100}
+
+
+def test_a_missing_hyperparameter_file_is_an_error(tmp_path):
+    with pytest.raises(ValueError, match="does not exist"):
+        compare("RLBasics/GridWorld-v0", algo="dqn", hyperparams=tmp_path / "nope.yml")
+
+
+def test_module_prefixed_ids_work():
+    result = compare(
+        "rl_envs:RLBasics/RecyclingRobot-v0",
+        algo="dqn",
+        timesteps=100,
+        hyperparams=TINY,
+        eval_freq=50,
+    )
+    assert result.env_id == "RLBasics/RecyclingRobot-v0"

@@ -24,6 +24,7 @@ from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import (
     ImproperPolicyError,
     Solution,
+    greedy_policy,
     improper_states,
     policy_evaluation,
     policy_iteration,
@@ -61,11 +62,6 @@ class Truth(Protocol):
     def judge(self, learned: Any) -> Judgement: ...
 
     def report(self, judgement: Judgement) -> str: ...
-
-
-def _masked_argmax(x: NDArray[np.float64], mask: NDArray[np.bool_]) -> NDArray[np.int64]:
-    # lowest index among exact ties, over available actions only
-    return np.argmax(np.where(mask, x, -np.inf), axis=1).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -137,7 +133,7 @@ class TabularTruth:
         if learned.Q is None and learned.probs is None:
             raise ValueError("learned needs Q (a value-based learner) or probs (a policy)")
         scores = np.asarray(learned.Q if learned.probs is None else learned.probs, dtype=float)
-        greedy = _masked_argmax(scores, mask)
+        greedy = greedy_policy(np.where(mask, scores, -np.inf))  # available actions only
         V_greedy, improper = _evaluate(m, greedy, self.gamma, self.horizon)
         J_greedy = float(m.initial @ V_greedy)
         agree = sol.optimal_actions[np.arange(m.n_states), greedy]

@@ -80,7 +80,7 @@ def main() -> None:
                 steps = ", ".join(
                     "never"
                     if r["steps_to_optimal"] is None
-                    else f"{r['steps_to_optimal'] / 1000:.0f}k"
+                    else f"{r['steps_to_optimal'] / 1000:.3g}k"
                     for r in group
                 )
                 scores = ", ".join(f"{r['normalized_score']:.3f}" for r in group)

@@ -8,11 +8,13 @@ NAMESPACE = "RLBasics"
 
 #: id -> (entry point, max_episode_steps). Continuing tasks are truncated so that
 #: learners which bootstrap on truncation learn the discounted infinite-horizon values.
-_ENVS: dict[str, tuple[str, int]] = {
+_ENVS: dict[str, tuple[str, int | None]] = {
     f"{NAMESPACE}/GridWorld-v0": ("rl_envs.envs.gridworld:GridWorldEnv", 100),
     f"{NAMESPACE}/RobotRoom-v0": ("rl_envs.envs.robot_room:RobotRoomEnv", 100),
     f"{NAMESPACE}/CliffRoom-v0": ("rl_envs.envs.cliff_room:CliffRoomEnv", 200),
     f"{NAMESPACE}/RecyclingRobot-v0": ("rl_envs.envs.recycling_robot:RecyclingRobotEnv", 100),
+    # the bandit truncates itself after its `steps` kwarg (1000 pulls by default)
+    f"{NAMESPACE}/KArmedBandit-v0": ("rl_envs.envs.bandit:KArmedBanditEnv", None),
 }
 
 #: Every id this package registers.

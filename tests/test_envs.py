@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import rl_envs
-from tests.conftest import SPECS
+from tests.conftest import SPECS, TABULAR_IDS
 
 IDS = [spec.id for spec in SPECS]
 
@@ -53,7 +53,8 @@ def _rollout(env, seed, steps=60):
     out = [obs]
     for _ in range(steps):
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-        out.append((obs, reward, terminated, truncated, info["prob"]))
+        info = sorted((k, np.asarray(v).tolist()) for k, v in info.items())
+        out.append((obs, reward, terminated, truncated, info))
         if terminated or truncated:
             out.append(env.reset()[0])
     return out
@@ -62,9 +63,7 @@ def _rollout(env, seed, steps=60):
 @pytest.mark.parametrize("env_id", IDS)
 def test_seeded_determinism(env_id):
     assert _rollout(gym.make(env_id), 7) == _rollout(gym.make(env_id), 7)
-    starts = {gym.make(env_id).reset(seed=s)[0] for s in range(50)}
-    spec_env = gym.make(env_id).unwrapped
-    assert starts <= set(np.flatnonzero(spec_env.model.initial))
+    assert _rollout(gym.make(env_id), 7) != _rollout(gym.make(env_id), 8)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -75,8 +74,6 @@ def test_pickled_env_continues_identically(env_id):
     clone = pickle.loads(pickle.dumps(env))
     for a in [1, 0, 1, 1, 0, 0, 1]:
         assert env.step(a)[:4] == clone.step(a)[:4]
-    assert clone.unwrapped.model == env.unwrapped.model
-    assert not clone.unwrapped.model.P.flags.writeable
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -100,7 +97,21 @@ def test_every_render_mode(env_id):
         gym.make(env_id, render_mode="bogus")
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", TABULAR_IDS)
+def test_pickled_model_is_equal_and_read_only(env_id):
+    env = gym.make(env_id)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.unwrapped.model == env.unwrapped.model
+    assert not clone.unwrapped.model.P.flags.writeable
+
+
+@pytest.mark.parametrize("env_id", TABULAR_IDS)
+def test_starts_lie_in_the_initial_distribution(env_id):
+    starts = {gym.make(env_id).reset(seed=s)[0] for s in range(50)}
+    assert starts <= set(np.flatnonzero(gym.make(env_id).unwrapped.model.initial))
+
+
+@pytest.mark.parametrize("env_id", TABULAR_IDS)
 def test_observations_are_ints_and_info_keys_are_ours(env_id):
     env = gym.make(env_id)
     obs, info = env.reset(seed=0)
@@ -134,7 +145,7 @@ def test_numpy_integer_actions_are_accepted(env_id):
     env.step(np.array(1))
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", TABULAR_IDS)
 def test_model_is_read_only_and_unwrapped(env_id):
     env = gym.make(env_id)
     m = env.unwrapped.model
@@ -148,7 +159,7 @@ def test_model_is_read_only_and_unwrapped(env_id):
     assert np.nansum(grid) == m.n_states * (m.n_states - 1) / 2
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", TABULAR_IDS)
 def test_continuing_tasks_are_truncated(env_id):
     env = gym.make(env_id)
     assert env.spec.max_episode_steps is not None

@@ -1,5 +1,6 @@
 """The lecture environments: a pure ``*_model`` builder and a thin Env class per file."""
 
+from rl_envs.envs.bandit import KArmedBanditEnv
 from rl_envs.envs.base import TabularEnv
 from rl_envs.envs.cliff_room import CliffRoomEnv, cliff_room_model
 from rl_envs.envs.grid import GridLayout
@@ -11,6 +12,7 @@ __all__ = [
     "CliffRoomEnv",
     "GridLayout",
     "GridWorldEnv",
+    "KArmedBanditEnv",
     "RecyclingRobotEnv",
     "RobotRoomEnv",
     "TabularEnv",

@@ -110,14 +110,7 @@ class TabularEnv(gym.Env[int, int]):
         return {"prob": prob}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
-        try:
-            a = operator.index(action)
-        except TypeError:
-            raise InvalidAction(
-                f"action must be an integer in 0..{self._n_actions - 1}, got {action!r}"
-            ) from None
-        if not 0 <= a < self._n_actions:
-            raise InvalidAction(f"action must be in 0..{self._n_actions - 1}, got {a}")
+        a = check_action(action, self._n_actions)
         s = self.s
         k = int(np.searchsorted(self._cdf[s, a], self.np_random.random(), side="right"))
         t = int(self._next[s, a, k])
@@ -144,6 +137,18 @@ class TabularEnv(gym.Env[int, int]):
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""
         return self.layout.to_grid(values)
+
+
+def check_action(action: Any, n: int) -> int:
+    """``action`` as an int in ``0..n-1`` (ints, numpy integers, 0-d integer arrays), or
+    gymnasium's :class:`~gymnasium.error.InvalidAction` naming the allowed range."""
+    try:
+        a = operator.index(action)
+    except TypeError:
+        raise InvalidAction(f"action must be an integer in 0..{n - 1}, got {action!r}") from None
+    if not 0 <= a < n:
+        raise InvalidAction(f"action must be in 0..{n - 1}, got {a}")
+    return a
 
 
 def check_reward(name: str, value: float) -> float:

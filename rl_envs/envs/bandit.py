@@ -1,0 +1,147 @@
+"""The k-armed bandit of Sutton & Barto, chapter 2 (the 10-armed testbed)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from rl_envs.envs.base import check_action, check_reward
+
+
+def _check_std(name: str, value: float) -> float:
+    value = check_reward(name, value)
+    if value < 0:
+        raise ValueError(f"{name} must be >= 0, got {value}")
+    return value
+
+
+class KArmedBanditEnv(gym.Env[int, int]):
+    """A k-armed bandit whose true action values are redrawn at every reset.
+
+    ## Description
+    At each reset the true values q*(a) of the k arms are drawn independently from
+    N(``q_mean``, ``q_std``²). Pulling arm a pays a reward drawn from N(q*(a),
+    ``reward_std``²). An episode is ``steps`` pulls: one task of the 10-armed testbed
+    (Sutton & Barto, section 2.3). With ``walk_std`` > 0 the task is non-stationary: after
+    every pull each q*(a) takes an independent N(0, ``walk_std``²) step (Exercise 2.5 uses
+    ``q_std=0`` and ``walk_std=0.01``).
+
+    The task is non-associative: the observation is always 0. The exact truth of the
+    current task is on the unwrapped env: ``q_star`` and ``optimal_action``.
+
+    ## Action Space
+    ``Discrete(k)``: the arm to pull.
+
+    ## Observation Space
+    ``Discrete(1)``: always 0.
+
+    ## Rewards
+    N(q*(a), ``reward_std``²) for pulling arm a.
+
+    ## Starting State
+    q* ~ N(``q_mean``, ``q_std``²) per arm, drawn with ``self.np_random``.
+
+    ## Episode End
+    Truncated after ``steps`` pulls; never terminated. ``info["optimal"]`` says whether the
+    arm pulled was an optimal one, ``info["regret"]`` is max_a q*(a) − q*(pulled arm), both
+    for the values before this pull's random-walk step.
+
+    ## Arguments
+    ``k=10``, ``q_mean=0``, ``q_std=1``, ``reward_std=1``, ``steps=1000``, ``walk_std=0``,
+    ``render_mode`` (``"ansi"`` or ``"rgb_array"``).
+
+    ## References
+    Sutton & Barto (2018), sections 2.1–2.3 (the 10-armed testbed, Figure 2.1) and
+    Exercise 2.5. Lecture decks: CS6482 "RL: the basics" (000, "K-armed Bandit") and
+    Sutton's slides (003, "n-armed bandit").
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    source: ClassVar[str] = "Sutton & Barto (2018), sections 2.1-2.3, the 10-armed testbed"
+
+    def __init__(
+        self,
+        k: int = 10,
+        *,
+        q_mean: float = 0.0,
+        q_std: float = 1.0,
+        reward_std: float = 1.0,
+        steps: int = 1000,
+        walk_std: float = 0.0,
+        render_mode: str | None = None,
+    ) -> None:
+        if int(k) != k or k < 2:
+            raise ValueError(f"k must be an integer >= 2, got {k!r}")
+        if int(steps) != steps or steps < 1:
+            raise ValueError(f"steps must be a positive integer, got {steps!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.k = int(k)
+        self.q_mean = check_reward("q_mean", q_mean)
+        self.q_std = _check_std("q_std", q_std)
+        self.reward_std = _check_std("reward_std", reward_std)
+        self.walk_std = _check_std("walk_std", walk_std)
+        self.steps = int(steps)
+        self.render_mode = render_mode
+        self.observation_space = spaces.Discrete(1)
+        self.action_space = spaces.Discrete(self.k)
+        self._q = np.full(self.k, self.q_mean)
+        self._t = 0
+
+    @property
+    def q_star(self) -> NDArray[np.float64]:
+        """The true action values of the current task (a copy)."""
+        return self._q.copy()
+
+    @property
+    def optimal_action(self) -> int:
+        """An arm with the largest true value (the lowest index among ties)."""
+        return int(np.argmax(self._q))
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[int, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._q = self.q_mean + self.q_std * self.np_random.standard_normal(self.k)
+        self._t = 0
+        return 0, {}
+
+    def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+        a = check_action(action, self.k)
+        q = self._q
+        best = q.max()
+        reward = float(q[a] + self.reward_std * self.np_random.standard_normal())
+        info = {"optimal": bool(q[a] == best), "regret": float(best - q[a])}
+        if self.walk_std > 0:
+            self._q = q + self.walk_std * self.np_random.standard_normal(self.k)
+        self._t += 1
+        return 0, reward, False, self._t >= self.steps, info
+
+    def render(self) -> str | NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode")
+            return None
+        if self.render_mode == "ansi":
+            values = " ".join(f"{v:+.2f}" for v in self._q)
+            return f"pull {self._t}/{self.steps}  q*: {values}  best arm {self.optimal_action}\n"
+        # one bar per arm around a zero line; the best arm in green
+        h, w = 64, 12
+        img = np.full((h, w * self.k, 3), 255, dtype=np.uint8)
+        scale = (h / 2 - 2) / max(1e-9, np.abs(self._q).max())
+        mid = h // 2
+        for a, v in enumerate(self._q):
+            top, bottom = sorted((mid, round(mid - v * scale)))
+            colour = (80, 170, 80) if a == self.optimal_action else (90, 120, 200)
+            img[top : bottom + 1, a * w + 2 : (a + 1) * w - 2] = colour
+        img[mid, :] = 0
+        return img

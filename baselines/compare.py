@@ -52,7 +52,11 @@ class Comparison:
         hyperparams: the rl-zoo3 entry used (after overrides).
         metrics: the final :class:`~baselines.truth.Judgement` metrics.
         curve: one metrics row per evaluation during training (``timesteps`` first).
-        steps_to_optimal: first evaluated step with an optimal greedy policy, or None.
+        steps_to_optimal: the evaluated step from which the greedy policy stayed optimal to
+            the end (None if it is not optimal at the end).
+        first_optimal: the first evaluated step at which it was optimal.
+        timesteps_trained: environment steps actually taken (PPO rounds the budget up to
+            whole rollouts).
         wall_seconds: training and judging time.
         report: the text grids (exact vs learned).
         judgement: the final judgement, with its arrays.
@@ -66,6 +70,8 @@ class Comparison:
     metrics: dict[str, Any]
     curve: list[dict[str, Any]]
     steps_to_optimal: int | None
+    first_optimal: int | None
+    timesteps_trained: int
     wall_seconds: float
     report: str
     judgement: Judgement = field(repr=False)
@@ -80,6 +86,8 @@ class Comparison:
             **self.metrics,
             "wall_seconds": self.wall_seconds,
             "steps_to_optimal": self.steps_to_optimal,
+            "first_optimal": self.first_optimal,
+            "timesteps_trained": self.timesteps_trained,
             "hyperparams": {k: _jsonable(v) for k, v in self.hyperparams.items()},
             "curve": self.curve,
         }
@@ -112,8 +120,11 @@ class Comparison:
             )
         if m.get("improper_states"):
             lines.append(f"never terminates from {m['improper_states']} state(s)")
-        reached = "never" if self.steps_to_optimal is None else f"at {self.steps_to_optimal}"
-        lines.append(f"optimal policy first reached: {reached}")
+        if self.steps_to_optimal is not None:
+            lines.append(f"optimal policy from step {self.steps_to_optimal} to the end")
+        else:
+            first = "never" if self.first_optimal is None else f"at step {self.first_optimal}"
+            lines.append(f"not optimal at the end (first optimal: {first})")
         return "\n".join(lines)
 
 
@@ -162,11 +173,11 @@ def _save(result: Comparison, agent: Any, truth: TabularTruth, out: Path) -> Non
     from baselines import plots
 
     atomic_write(out / "model.zip", lambda p: agent.save(p))
-    text = json.dumps(result.to_dict(), indent=2)
-    atomic_write(out / "result.json", lambda p: p.write_text(text + "\n"))
     atomic_write(out / "report.txt", lambda p: p.write_text(result.report + "\n"))
     atomic_write(out / "values.png", lambda p: plots.values_figure(truth, result.judgement, p))
     atomic_write(out / "curve.png", lambda p: plots.curve_figure(result, p))
+    text = json.dumps(result.to_dict(), indent=2)
+    atomic_write(out / "result.json", lambda p: p.write_text(text + "\n"))  # last: complete
 
 
 # ---------------------------------------------------------------------------- compare
@@ -203,6 +214,7 @@ def compare(
         ProgressCallback,
         load_hyperparams,
         make_agent,
+        reward_scale,
     )
 
     if algo not in ALGOS:
@@ -219,14 +231,17 @@ def compare(
         entry = {"n_timesteps": shipped["n_timesteps"]} if "n_timesteps" in shipped else {}
     else:
         entry = load_hyperparams(algo, env_id, hyperparams)
-    # the truth is the env the agent trains on, including any env_kwargs of the entry
-    truth = truth_for(gym.make(env_id, **(entry.get("env_kwargs") or {})))
-    out = None if out is None else check_writable(out)
+    truth = truth_for(gym.make(env_id))
     budget = int(timesteps if timesteps is not None else entry.get("n_timesteps", 100_000))
     if budget < 1:
         raise ValueError(f"timesteps must be a positive integer, got {timesteps!r}")
     entry["n_timesteps"] = budget
     eval_freq = max(1, budget // 50) if eval_freq is None else eval_freq
+    scale = reward_scale(entry)  # learned values are judged in the env's own units
+    if out is not None:
+        out = check_writable(out)
+        # result.json is written last and marks a finished run: never leave a stale one
+        (out / "result.json").unlink(missing_ok=True)
 
     start = time.perf_counter()
     agent = make_agent(
@@ -238,7 +253,7 @@ def compare(
         log_dir=out,
         verbose=verbose,
     )
-    truth_cb = GroundTruthCallback(truth, eval_freq=eval_freq)
+    truth_cb = GroundTruthCallback(truth, eval_freq=eval_freq, value_scale=scale)
     callbacks = [truth_cb]
     if progress_bar:
         callbacks.append(ProgressCallback(budget, truth_cb))
@@ -255,6 +270,8 @@ def compare(
         metrics=judgement.metrics,
         curve=truth_cb.history,
         steps_to_optimal=truth_cb.steps_to_optimal,
+        first_optimal=truth_cb.first_optimal,
+        timesteps_trained=int(agent.num_timesteps),
         wall_seconds=wall,
         report=truth.report(judgement),
         judgement=judgement,

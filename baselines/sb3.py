@@ -9,6 +9,7 @@ rl_envs -conf baselines/hyperparams/dqn.yml`` trains with the same settings.
 from __future__ import annotations
 
 import ast
+import importlib
 import sys
 from collections.abc import Callable
 from importlib import resources
@@ -22,16 +23,16 @@ from stable_baselines3 import A2C, DQN, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.logger import Logger, configure
+from stable_baselines3.common.logger import HumanOutputFormat, Logger, configure
 
 from baselines.truth import Judgement, Learned, TabularTruth
 
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
 #: rl-zoo3 keys that configure the run rather than the algorithm.
-_RUN_KEYS = {"n_timesteps", "policy", "n_envs", "env_kwargs"}
+_RUN_KEYS = {"n_timesteps", "policy", "n_envs", "env_wrapper"}
 #: rl-zoo3 keys this runner does not implement (rejected rather than silently ignored).
-_UNSUPPORTED = {"normalize", "frame_stack", "env_wrapper", "callback", "vec_env_wrapper"}
+_UNSUPPORTED = {"normalize", "frame_stack", "callback", "vec_env_wrapper", "env_kwargs"}
 
 
 # ---------------------------------------------------------------------------- hyperparameters
@@ -46,16 +47,22 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     An env without an entry gets SB3's defaults (``policy: MlpPolicy``, the env's γ is
     still set by the caller), reported as ``{}``.
     """
-    if path is None:
+    shipped = path is None
+    if shipped:
         path = hyperparams_file(algo)
         if not path.is_file():  # no shipped file for this algo: SB3's defaults
             return {}
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"hyperparameter file {str(path)!r} does not exist")
-    table = yaml.safe_load(path.read_text()) or {}
+    try:
+        table = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML: {exc}") from None
     if not isinstance(table, dict):
         raise ValueError(f"{path}: expected a mapping of env ids to hyperparameters")
+    if not shipped and env_id not in table:
+        raise ValueError(f"{path} has no entry for {env_id!r}; it has {sorted(table)}")
     entry = table.get(env_id, {})
     if not isinstance(entry, dict):
         raise ValueError(f"{path}: the entry for {env_id!r} must be a mapping")
@@ -63,6 +70,45 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     if unsupported:
         raise ValueError(f"{path}: {env_id}: keys {unsupported} are not supported here")
     return dict(entry)
+
+
+def _wrappers(spec: Any) -> list[tuple[type, dict[str, Any]]]:
+    """rl-zoo3's ``env_wrapper``: a dotted class name, a ``{name: kwargs}`` mapping, or a
+    list of those, applied in order."""
+    items = spec if isinstance(spec, list) else [spec]
+    out = []
+    for item in items:
+        name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
+        module, _, attr = str(name).rpartition(".")
+        try:
+            cls = getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError, ValueError):
+            raise ValueError(f"env_wrapper: cannot import {name!r}") from None
+        out.append((cls, dict(kwargs or {})))
+    return out
+
+
+def reward_scale(entry: dict[str, Any]) -> float:
+    """The product of the ``ScaleReward`` factors in an entry's ``env_wrapper``."""
+    from baselines.wrappers import ScaleReward
+
+    scale = 1.0
+    for cls, kwargs in _wrappers(entry.get("env_wrapper") or []):
+        if issubclass(cls, ScaleReward):
+            scale *= float(kwargs["scale"])
+    return scale
+
+
+class _Wrap:
+    """Picklable ``wrapper_class`` for make_vec_env: applies the wrappers in order."""
+
+    def __init__(self, wrappers: list[tuple[type, dict[str, Any]]]) -> None:
+        self.wrappers = wrappers
+
+    def __call__(self, env: Any) -> Any:
+        for cls, kwargs in self.wrappers:
+            env = cls(env, **kwargs)
+        return env
 
 
 def _linear(initial: float) -> Callable[[float], float]:
@@ -124,20 +170,23 @@ def algo_kwargs(entry: dict[str, Any]) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------- read-out
-def read_tabular(agent: BaseAlgorithm, n_states: int) -> Learned:
+def read_tabular(agent: BaseAlgorithm, n_states: int, value_scale: float = 1.0) -> Learned:
     """Everything the agent's networks say about every state, exactly (no sampling).
 
     DQN: ``q_net`` on each state (SB3 one-hot encodes the Discrete observation inside the
     network) gives ``Q``. Actor-critics (PPO, A2C): the actor's action distribution gives
-    ``probs`` and the critic gives ``V``.
+    ``probs`` and the critic gives ``V``. Values are divided by ``value_scale`` (the reward
+    scale the agent trained with) to be in the env's own units.
     """
     obs, _ = agent.policy.obs_to_tensor(np.arange(n_states))
     with torch.no_grad():
         if isinstance(agent, DQN):
-            return Learned(Q=agent.q_net(obs).cpu().numpy().astype(np.float64))
+            Q = agent.q_net(obs).cpu().numpy().astype(np.float64)
+            return Learned(Q=Q / value_scale)
         dist = agent.policy.get_distribution(obs)
         probs = dist.distribution.probs.cpu().numpy().astype(np.float64)
         values = agent.policy.predict_values(obs).cpu().numpy()[:, 0].astype(np.float64)
+        values /= value_scale
     # float32 softmax rows are normalised in float64 so that they are exact distributions
     return Learned(V=values, probs=probs / probs.sum(axis=1, keepdims=True))
 
@@ -149,35 +198,56 @@ class GroundTruthCallback(BaseCallback):
     Each evaluation records ``truth/<metric>`` for every numeric metric (value error, policy
     agreement, the exact normalised score, ...) in SB3's logger and dumps it at the current
     timestep, so stdout, CSV and TensorBoard outputs all get a learning curve against the
-    exact optimum. The same rows are kept in :attr:`history`; :attr:`steps_to_optimal` is
-    the first evaluated timestep at which the greedy policy was optimal (``None`` if never).
+    exact optimum. The same rows are kept in :attr:`history` (with ``optimal``: greedy
+    policy optimal and normalised score >= 0.99). The final evaluation judges the trained
+    network (SB3 calls callbacks before its last update, so it runs at training end).
+
+    :attr:`first_optimal` is the first evaluated step with an optimal policy;
+    :attr:`steps_to_optimal` the first step from which every later evaluation, the final
+    one included, stayed optimal (``None`` if the final policy is not optimal).
+    ``value_scale`` divides learned values first (see :func:`read_tabular`).
     """
 
-    def __init__(self, truth: TabularTruth, eval_freq: int = 1000, verbose: int = 0) -> None:
+    def __init__(
+        self, truth: TabularTruth, eval_freq: int = 1000, verbose: int = 0, value_scale: float = 1.0
+    ) -> None:
         super().__init__(verbose)
         if int(eval_freq) < 1:
             raise ValueError(f"eval_freq must be a positive integer, got {eval_freq!r}")
         self.truth = truth
         self.eval_freq = int(eval_freq)
+        self.value_scale = float(value_scale)
         self.history: list[dict[str, Any]] = []
-        self.steps_to_optimal: int | None = None
         self.last: Judgement | None = None
         self._last_eval = -1
 
     def evaluate(self) -> Judgement:
-        judgement = self.truth.judge(read_tabular(self.model, self.truth.model.n_states))
-        row = {"timesteps": int(self.num_timesteps)}
+        learned = read_tabular(self.model, self.truth.model.n_states, self.value_scale)
+        judgement = self.truth.judge(learned)
+        row: dict[str, Any] = {"timesteps": int(self.num_timesteps)}
         for key, value in judgement.metrics.items():
             if isinstance(value, int | float):
                 row[key] = value
                 self.logger.record(f"truth/{key}", value)
+        row["optimal"] = self.truth.reached_optimum(judgement)
         self.logger.dump(self.num_timesteps)
+        if self.history and self.history[-1]["timesteps"] == row["timesteps"]:
+            self.history.pop()  # the same step judged again, after the final update
         self.history.append(row)
-        if self.steps_to_optimal is None and self.truth.reached_optimum(judgement):
-            self.steps_to_optimal = int(self.num_timesteps)
         self.last = judgement
         self._last_eval = self.num_timesteps
         return judgement
+
+    @property
+    def first_optimal(self) -> int | None:
+        return next((row["timesteps"] for row in self.history if row["optimal"]), None)
+
+    @property
+    def steps_to_optimal(self) -> int | None:
+        since = None
+        for row in self.history:
+            since = (row["timesteps"] if since is None else since) if row["optimal"] else None
+        return since
 
     def _on_training_start(self) -> None:
         self.evaluate()
@@ -188,8 +258,7 @@ class GroundTruthCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        if self._last_eval != self.num_timesteps:
-            self.evaluate()
+        self.evaluate()
 
 
 class ProgressCallback(BaseCallback):
@@ -237,12 +306,16 @@ def make_agent(
 
     ``gamma`` is the env's textbook discount; an entry that sets another one is rejected,
     since the exact truth it is judged against uses the env's. The logger writes CSV (and
-    stdout if ``verbose``) into ``log_dir`` and nothing anywhere else: SB3 otherwise makes
-    a folder in the system temp dir.
+    stdout if ``verbose``) into ``log_dir``, and makes no folder of its own: SB3 otherwise
+    makes one in the system temp dir. (torch itself may keep a compile cache there; set
+    ``TORCHINDUCTOR_CACHE_DIR`` to move it.)
     """
     if algo not in SB3_ALGOS:
         raise ValueError(f"algo must be one of {sorted(SB3_ALGOS)}, got {algo!r}")
     entry = dict(hyperparams)
+    unsupported = sorted(_UNSUPPORTED & set(entry))
+    if unsupported:
+        raise ValueError(f"{env_id}: hyperparameter keys {unsupported} are not supported here")
     if "gamma" in entry and abs(float(entry["gamma"]) - gamma) > 1e-12:
         raise ValueError(
             f"hyperparameters for {env_id} set gamma={entry['gamma']}, but the exact truth "
@@ -250,11 +323,12 @@ def make_agent(
         )
     entry["gamma"] = gamma
     torch.set_num_threads(1)  # fastest for small MLPs on few cores
+    wrappers = _wrappers(entry.get("env_wrapper") or [])
     venv = make_vec_env(
         env_id,
         n_envs=int(entry.get("n_envs", 1)),
         seed=seed,
-        env_kwargs=entry.get("env_kwargs") or None,
+        wrapper_class=_Wrap(wrappers) if wrappers else None,
     )
     agent = SB3_ALGOS[algo](
         entry.get("policy", "MlpPolicy"),
@@ -264,9 +338,10 @@ def make_agent(
         verbose=verbose,
         **algo_kwargs(entry),
     )
-    formats = (["stdout"] if verbose else []) + (["csv"] if log_dir is not None else [])
     if log_dir is None:
-        agent.set_logger(Logger(folder=None, output_formats=[]))
+        outputs = [HumanOutputFormat(sys.stdout)] if verbose else []
+        agent.set_logger(Logger(folder=None, output_formats=outputs))
     else:
+        formats = (["stdout"] if verbose else []) + ["csv"]
         agent.set_logger(configure(str(log_dir), formats))
     return agent

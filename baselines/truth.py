@@ -148,6 +148,11 @@ class TabularTruth:
             "wrong_states": [int(s) for s in np.flatnonzero(live & ~agree)],
         }
         arrays: dict[str, NDArray] = {"V_star": sol.V, "greedy": greedy, "V_greedy": V_greedy}
+        if not mask.all():
+            # what the agent itself does (argmax over all its outputs), as the env executes it
+            deployed = greedy_policy(scores)
+            V_dep, _ = _evaluate(m, deployed, self.gamma, self.horizon, executed=True)
+            metrics["normalized_score_unmasked"] = self.normalized_score(float(m.initial @ V_dep))
 
         if learned.Q is not None:
             Q = np.where(mask, np.asarray(learned.Q, dtype=float), -np.inf)

@@ -125,7 +125,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             eval_freq=args.eval_freq,
             progress_bar=not args.no_progress,
         )
-    except (ValueError, TypeError, OSError) as exc:
+    except (ValueError, TypeError, OSError, ImportError, RuntimeError) as exc:
         raise SystemExit(f"rlbasics: {exc}") from None
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))

@@ -227,18 +227,35 @@ def test_rl_zoo_policy_kwargs_are_parsed_without_eval():
     assert schedule(1.0) == pytest.approx(0.01) and schedule(0.5) == pytest.approx(0.005)
 
 
-def test_env_kwargs_of_an_entry_change_the_env_and_its_truth():
-    scaled = {"step_reward": -0.01, "goal_reward": 0.25, "pit_reward": -0.25}
+def test_a_reward_scaling_wrapper_is_undone_before_judging(tmp_path):
+    # train on rewards x 0.25; the learned values are judged in the room's own units
+    wrap = {"env_wrapper": [{"baselines.wrappers.ScaleReward": {"scale": 0.25}}]}
     result = compare(
         "RLBasics/RobotRoom-v0",
         algo="dqn",
-        timesteps=200,
+        timesteps=300,
         seed=0,
-        hyperparams={**TINY, "env_kwargs": scaled},
+        hyperparams={**TINY, **wrap},
         eval_freq=100,
+        out=tmp_path,
     )
-    # every reward x 0.25: the optimal values too (Figure 17.3's 0.705 at the start)
-    assert result.metrics["return_optimal"] == pytest.approx(0.25 * 0.7053, abs=2e-4)
+    from stable_baselines3 import DQN
+
+    from baselines.sb3 import read_tabular
+
+    raw = read_tabular(DQN.load(tmp_path / "model.zip", device="cpu"), 11).Q
+    np.testing.assert_allclose(result.judgement.arrays["Q_hat"], raw / 0.25, rtol=1e-6)
+    assert result.metrics["return_optimal"] == pytest.approx(0.7053, abs=2e-4)  # Fig 17.3
+
+
+def test_env_kwargs_are_rejected_as_rl_zoo_does_not_take_them_from_yaml():
+    with pytest.raises(ValueError, match="env_kwargs"):
+        compare(
+            "RLBasics/RobotRoom-v0",
+            algo="dqn",
+            timesteps=10,
+            hyperparams={"env_kwargs": {"step_reward": -1}},
+        )
 
 
 def test_sb3_defaults_keep_only_the_budget():
@@ -267,3 +284,30 @@ def test_module_prefixed_ids_work():
         eval_freq=50,
     )
     assert result.env_id == "RLBasics/RecyclingRobot-v0"
+
+
+def test_steps_to_optimal_is_where_the_policy_stayed_optimal():
+    import gymnasium as gym
+
+    from baselines.sb3 import GroundTruthCallback
+    from baselines.truth import TabularTruth
+
+    cb = GroundTruthCallback(TabularTruth.from_env(gym.make("RLBasics/RecyclingRobot-v0")))
+    flags = [(0, True), (100, False), (200, True), (300, True)]
+    cb.history = [{"timesteps": t, "optimal": ok} for t, ok in flags]
+    assert cb.first_optimal == 0 and cb.steps_to_optimal == 200
+    cb.history.append({"timesteps": 400, "optimal": False})
+    assert cb.steps_to_optimal is None and cb.first_optimal == 0
+
+
+def test_verbose_prints_the_truth_to_stdout_without_out(capsys):
+    compare(
+        "RLBasics/RecyclingRobot-v0",
+        algo="dqn",
+        timesteps=100,
+        hyperparams=TINY,
+        eval_freq=50,
+        verbose=1,
+    )
+    out = capsys.readouterr().out
+    assert "truth/" in out and "normalized_score" in out

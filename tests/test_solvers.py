@@ -335,3 +335,13 @@ def test_finite_horizon_evaluation():
     np.testing.assert_allclose(policy_evaluation(m, sol.policy, gamma=1.0, horizon=50), sol.V)
     with pytest.raises(ValueError, match="horizon must be a non-negative integer"):
         policy_evaluation(m, always_up, gamma=1.0, horizon=-1)
+
+
+def test_a_nearly_improper_policy_is_an_error_not_noise():
+    # "up" with probability 1 - 1e-6: the room is left only after astronomically many steps
+    m = gym.make("RLBasics/CliffRoom-v0").unwrapped.model
+    pi = np.full((12, 4), 1e-6 / 3)
+    pi[:, 0] = 1 - 1e-6
+    with pytest.raises(ImproperPolicyError, match="ill-conditioned"):
+        policy_evaluation(m, pi, gamma=1.0)
+    assert np.all(policy_evaluation(m, pi, gamma=1.0, horizon=200) <= 0)

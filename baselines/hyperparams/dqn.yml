@@ -48,17 +48,16 @@ RLBasics/RecyclingRobot-v0:
 
 # SB3's DQN fits Q with the Huber loss; next to the pit, TD errors exceed its threshold of
 # 1 and the fixed point it settles at ranks state 9's actions wrongly (the smallest gap
-# there is 0.019). Rewards scaled by 0.25 (env_kwargs) keep the errors in the quadratic
-# part: the optimal policy is the same, and the truth is computed for the scaled room.
+# there is 0.019). Rewards scaled by 0.25 keep the errors in the quadratic part: the
+# optimal policy is the same, and compare divides Q by 0.25 to judge it in the room's units.
 # Behaviour is uniformly random throughout (off-policy Q-learning from random data).
 RLBasics/RobotRoom-v0:
   n_timesteps: !!float 200000
   policy: 'MlpPolicy'
   gamma: 1.0
-  env_kwargs:
-    step_reward: -0.01
-    goal_reward: 0.25
-    pit_reward: -0.25
+  env_wrapper:
+    - baselines.wrappers.ScaleReward:
+        scale: 0.25
   policy_kwargs: "dict(net_arch=[])"
   learning_rate: lin_0.005
   buffer_size: 200000

@@ -20,6 +20,7 @@ a singular solve or iterating forever.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -277,7 +278,17 @@ def policy_evaluation(
     V = np.zeros(model.n_states)
     if method == "exact":
         A = np.eye(int(live.sum())) - gamma * P_pi[np.ix_(live, live)]
-        V[live] = scipy.linalg.solve(A, r_pi[live])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+            try:
+                V[live] = scipy.linalg.solve(A, r_pi[live])
+            except scipy.linalg.LinAlgWarning as exc:
+                # e.g. γ = 1 and a policy that terminates only after ~1e15 steps: double
+                # precision cannot represent its value; say so instead of returning noise
+                raise ImproperPolicyError(
+                    f"the policy's Bellman system is too ill-conditioned to solve ({exc}): "
+                    "it (nearly) never terminates under this discount"
+                ) from None
         return V
     if method != "iterative":
         raise ValueError(f"method must be 'exact' or 'iterative', got {method!r}")

@@ -14,7 +14,10 @@ from __future__ import annotations
 import argparse
 from concurrent.futures import ProcessPoolExecutor
 
+import gymnasium as gym
+
 import rl_envs
+from rl_envs.envs import TabularEnv
 
 
 def run(job: tuple[str, str, int, str, int | None]) -> dict:
@@ -48,7 +51,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--envs", nargs="+", default=list(rl_envs.ENV_IDS))
+    tabular = [i for i in rl_envs.ENV_IDS if isinstance(gym.make(i).unwrapped, TabularEnv)]
+    parser.add_argument("--envs", nargs="+", default=tabular)
     parser.add_argument("--algos", nargs="+", default=["dqn", "ppo"])
     parser.add_argument("--which", nargs="+", default=["shipped", "defaults"])
     parser.add_argument(

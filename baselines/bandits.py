@@ -53,6 +53,22 @@ def softmax(Q: ArrayLike, tau: float) -> NDArray[np.float64]:
     return z / z.sum(axis=-1, keepdims=True)
 
 
+def expected_max_reward(k: int = 10, q_mean: float = 0.0, q_std: float = 1.0) -> float:
+    """E[max_a q*(a)] for k i.i.d. N(q_mean, q_std²) arms: the best average reward any
+    method can reach on the stationary testbed, by numerical integration (not sampling):
+    q_mean + q_std ∫ x · k φ(x) Φ(x)^(k-1) dx.  For k = 10: 1.5388."""
+    from scipy import integrate, stats
+
+    if int(k) != k or k < 1:
+        raise ValueError(f"k must be a positive integer, got {k!r}")
+
+    def x_times_density_of_max(x: float) -> float:
+        return x * k * stats.norm.pdf(x) * stats.norm.cdf(x) ** (k - 1)
+
+    value, _ = integrate.quad(x_times_density_of_max, -np.inf, np.inf, epsabs=1e-13, epsrel=1e-13)
+    return float(q_mean + q_std * value)
+
+
 @dataclass(frozen=True)
 class TestbedResult:
     """Per-step averages over runs, with their standard errors (std over runs / √runs)."""

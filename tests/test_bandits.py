@@ -123,3 +123,14 @@ def test_bad_input(method, kwargs, match):
 def test_unknown_parameters_are_named():
     with pytest.raises(TypeError, match=r"unknown parameter\(s\) \['c'\]"):
         run_testbed("epsilon-greedy", runs=2, steps=2, c=1)
+
+
+def test_expected_max_reward_by_integration():
+    from baselines.bandits import expected_max_reward
+
+    assert expected_max_reward(2) == pytest.approx(1 / np.sqrt(np.pi), abs=1e-12)  # closed form
+    assert expected_max_reward(10) == pytest.approx(1.538752, abs=1e-6)
+    assert expected_max_reward(10, q_mean=4.0) == pytest.approx(5.538752, abs=1e-6)
+    # against sampling, within 4 standard errors
+    draws = np.random.default_rng(0).standard_normal((200_000, 10)).max(axis=1)
+    assert abs(draws.mean() - expected_max_reward(10)) < 4 * draws.std() / np.sqrt(draws.size)

@@ -37,8 +37,7 @@ def _heatmap(ax, truth: TabularTruth, values: np.ndarray, actions: np.ndarray, t
 def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None:
     """Exact V* with every optimal action, beside the learned values with the greedy action."""
     a = judgement.arrays
-    greedy = np.zeros_like(truth.solution.optimal_actions)
-    greedy[np.arange(len(a["greedy"])), a["greedy"]] = True
+    greedy = a["greedy_mask"]
     panels = [("V* and all optimal actions (exact)", a["V_star"], truth.solution.optimal_actions)]
     if "V_hat" in a:
         panels.append(("learned V̂ and greedy action", a["V_hat"], greedy))

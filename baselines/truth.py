@@ -147,7 +147,14 @@ class TabularTruth:
             "improper_states": improper,
             "wrong_states": [int(s) for s in np.flatnonzero(live & ~agree)],
         }
-        arrays: dict[str, NDArray] = {"V_star": sol.V, "greedy": greedy, "V_greedy": V_greedy}
+        chosen = np.zeros_like(sol.optimal_actions)
+        chosen[np.arange(m.n_states), greedy] = True
+        arrays: dict[str, NDArray] = {
+            "V_star": sol.V,
+            "greedy": greedy,
+            "greedy_mask": chosen,
+            "V_greedy": V_greedy,
+        }
         if not mask.all():
             # what the agent itself does (argmax over all its outputs), as the env executes it
             deployed = greedy_policy(scores)
@@ -206,11 +213,9 @@ class TabularTruth:
             values.append(("V̂ (learned)", format_grid(env.to_grid(a["V_hat"]))))
         if "V_pi" in a:
             values.append(("V^π (exact, learned π)", format_grid(env.to_grid(a["V_pi"]))))
-        greedy = np.zeros_like(self.solution.optimal_actions)
-        greedy[np.arange(len(a["greedy"])), a["greedy"]] = True
         policies = [
             ("optimal actions", symbol_grid(policy_symbols(env, self.solution.optimal_actions))),
-            ("learned greedy", symbol_grid(policy_symbols(env, greedy))),
+            ("learned greedy", symbol_grid(policy_symbols(env, a["greedy_mask"]))),
         ]
         return _side_by_side(values) + "\n\n" + _side_by_side(policies)
 

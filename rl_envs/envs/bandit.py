@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from rl_envs.envs.base import check_action, check_reward
+from rl_envs.envs.base import check_action, check_render_mode, check_reward
 
 
 def _check_std(name: str, value: float) -> float:
@@ -81,11 +81,7 @@ class KArmedBanditEnv(gym.Env[int, int]):
             raise ValueError(f"k must be an integer >= 2, got {k!r}")
         if int(steps) != steps or steps < 1:
             raise ValueError(f"steps must be a positive integer, got {steps!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        check_render_mode(render_mode, self.metadata)
         self.k = int(k)
         self.q_mean = check_reward("q_mean", q_mean)
         self.q_std = _check_std("q_std", q_std)

@@ -51,11 +51,7 @@ class TabularEnv(gym.Env[int, int]):
         gamma: float,
         render_mode: str | None = None,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        check_render_mode(render_mode, self.metadata)
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
         if layout.n_states != model.n_states:
@@ -137,6 +133,14 @@ class TabularEnv(gym.Env[int, int]):
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""
         return self.layout.to_grid(values)
+
+
+def check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> None:
+    """Refuse a render mode the env does not list in ``metadata["render_modes"]``."""
+    if render_mode is not None and render_mode not in metadata["render_modes"]:
+        raise ValueError(
+            f"render_mode must be one of {metadata['render_modes']} or None, got {render_mode!r}"
+        )
 
 
 def check_action(action: Any, n: int) -> int:

@@ -39,8 +39,8 @@ _ENV_DEFAULTS: dict[str, Any] = {
 }
 
 
-def softmax(Q: ArrayLike, tau: float) -> NDArray[np.float64]:
-    """Gibbs/Boltzmann action probabilities ``exp(Q/τ) / Σ exp(Q/τ)`` along the last axis.
+def softmax(Q: ArrayLike, tau: float, axis: int = -1) -> NDArray[np.float64]:
+    """Gibbs/Boltzmann action probabilities ``exp(Q/τ) / Σ exp(Q/τ)`` along ``axis``.
 
     Deck 003's table: Q = (1, 2, -3) gives (0.0180, 0.9820, < 0.0001) at τ = 0.25 and
     (0.3366, 0.3400, 0.3234) at τ = 100.
@@ -49,8 +49,8 @@ def softmax(Q: ArrayLike, tau: float) -> NDArray[np.float64]:
     if not tau > 0:
         raise ValueError(f"tau must be > 0, got {tau}")
     z = np.asarray(Q, dtype=np.float64) / tau
-    z = np.exp(z - z.max(axis=-1, keepdims=True))  # shifted: no overflow at small τ
-    return z / z.sum(axis=-1, keepdims=True)
+    z = np.exp(z - z.max(axis=axis, keepdims=True))  # shifted: no overflow at small τ
+    return z / z.sum(axis=axis, keepdims=True)
 
 
 def expected_max_reward(k: int = 10, q_mean: float = 0.0, q_std: float = 1.0) -> float:
@@ -117,19 +117,86 @@ def _params(method: str, kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[s
     return p, env
 
 
-def _argmax_random_ties(Q: NDArray, u: NDArray) -> NDArray[np.intp]:
-    # the book's greedy step breaks ties at random: among the maxima, the largest u wins
-    return np.argmax(np.where(Q.max(axis=1, keepdims=True) == Q, u, -1.0), axis=1)
+def argmax_random_ties(values: NDArray, u: NDArray) -> NDArray[np.intp]:
+    """Column-wise argmax of ``values`` (k, n) with ties broken uniformly at random.
+
+    ``u`` holds one uniform [0, 1) number per column; among the m maximal entries of a
+    column the ⌊u·m⌋-th (counting from 0, top to bottom) wins. Only column reductions,
+    which are the fast ones on a (k, n) array, and the tie-ranking only where m > 1.
+    """
+    ties = values == values.max(axis=0)
+    count = ties.sum(axis=0)
+    a = (np.arange(values.shape[0], dtype=np.float64) @ ties).astype(np.intp)  # m = 1
+    tied = np.flatnonzero(count > 1)
+    if tied.size:
+        rank = ties[:, tied].cumsum(axis=0)  # rank[i] = how many maxima are at rows <= i
+        j = (u[tied] * count[tied]).astype(np.intp)
+        a[tied] = (rank <= j).sum(axis=0)
+    return a
 
 
-def _sample(probs: NDArray, u: NDArray) -> NDArray[np.intp]:
-    # inverse-CDF sampling of one action per run; the min() guards float rounding at 1
-    idx = (probs.cumsum(axis=1) < u[:, None]).sum(axis=1)
-    return np.minimum(idx, probs.shape[1] - 1)
+def sample_columns(probs: NDArray, u: NDArray) -> NDArray[np.intp]:
+    """One index per column of ``probs`` (k, n), by inverse-CDF sampling with ``u``."""
+    idx = (probs.cumsum(axis=0) <= u).sum(axis=0)
+    return np.minimum(idx, probs.shape[0] - 1)  # guards float rounding of the total at 1
+
+
+class _ActionValues:
+    """Q estimates for greedy, ε-greedy, UCB and softmax selection (section 2.4, 2.5)."""
+
+    def __init__(self, k: int, runs: int, p: dict[str, Any]) -> None:
+        self.p = p
+        self.Q = np.full((k, runs), float(p.get("initial", 0.0)))
+        self.N = np.zeros((k, runs))
+
+    def act(self, t: int, rng: np.random.Generator) -> NDArray[np.intp]:
+        p, (k, runs) = self.p, self.Q.shape
+        if "epsilon" in p:
+            explore = rng.random(runs) < p["epsilon"]
+            a = argmax_random_ties(self.Q, rng.random(runs))
+            return np.where(explore, rng.integers(0, k, runs), a)
+        if "c" in p:
+            with np.errstate(divide="ignore", invalid="ignore"):  # N = 0: untried first
+                upper = self.Q + p["c"] * np.sqrt(np.log(t) / self.N)
+            return argmax_random_ties(np.where(self.N == 0, np.inf, upper), rng.random(runs))
+        return sample_columns(softmax(self.Q, p["tau"], axis=0), rng.random(runs))
+
+    def learn(self, flat: NDArray[np.intp], a: NDArray[np.intp], R: NDArray, t: int) -> None:
+        N, Q = self.N.reshape(-1), self.Q.reshape(-1)
+        n = N[flat] + 1
+        N[flat] = n
+        q = Q[flat]
+        Q[flat] = q + (R - q) / n if self.p["alpha"] is None else q + self.p["alpha"] * (R - q)
+
+
+class _GradientBandit:
+    """Preferences H, π = softmax(H), H ← H + α (R − R̄)(1[a] − π) (section 2.8)."""
+
+    def __init__(self, k: int, runs: int, p: dict[str, Any]) -> None:
+        self.p = p
+        self.H = np.zeros((k, runs))
+        self.mean_reward = np.zeros(runs)
+        self.pi = np.full((k, runs), 1.0 / k)
+
+    def act(self, t: int, rng: np.random.Generator) -> NDArray[np.intp]:
+        self.pi = softmax(self.H, 1.0, axis=0)
+        return sample_columns(self.pi, rng.random(self.H.shape[1]))
+
+    def learn(self, flat: NDArray[np.intp], a: NDArray[np.intp], R: NDArray, t: int) -> None:
+        self.mean_reward += (R - self.mean_reward) / t  # R̄ includes this reward (the book)
+        step = self.p["alpha"] * (R - self.mean_reward if self.p["baseline"] else R)
+        self.H -= step * self.pi
+        self.H.reshape(-1)[flat] += step
 
 
 def run_testbed(
-    method: str, runs: int = 2000, steps: int = 1000, seed: int = 0, **kwargs: Any
+    method: str,
+    runs: int = 2000,
+    steps: int = 1000,
+    seed: int = 0,
+    *,
+    q_star: ArrayLike | None = None,
+    **kwargs: Any,
 ) -> TestbedResult:
     """Run ``method`` on ``runs`` independent bandit tasks for ``steps`` pulls each.
 
@@ -137,63 +204,52 @@ def run_testbed(
 
     * ``"epsilon-greedy"`` (2.2–2.6): ``epsilon``; ``alpha=None`` for sample averages
       Q ← Q + (R − Q)/N, or a constant step size; ``initial`` Q₁ (optimistic > 0). ε = 0 is
-      the greedy method.
+      the greedy method. Greedy ties are broken at random.
     * ``"ucb"`` (2.7): argmax Q + c √(ln t / N), untried arms first; ``c``, ``alpha``,
       ``initial``.
     * ``"softmax"`` (deck 003): Gibbs selection with temperature ``tau``; ``alpha``,
       ``initial``.
     * ``"gradient"`` (2.8): preferences H, π = softmax(H), H ← H + α (R − R̄)(1[a] − π),
-      ``baseline`` R̄ the average of all rewards so far (False: R̄ = 0).
+      ``baseline`` R̄ the average of all rewards up to and including this one (False: R̄ = 0).
 
     Env keywords as in ``RLBasics/KArmedBandit-v0``: ``k``, ``q_mean`` (Figure 2.5 uses
     +4), ``q_std``, ``reward_std``, ``walk_std`` (non-stationary, Exercise 2.5).
+    ``q_star`` (runs, k) fixes the tasks' true values instead of drawing them.
+
+    Per step the agent stream gives, in this order: ε-greedy ``random(runs)`` (explore?),
+    ``random(runs)`` (tie-break), ``integers(0, k, runs)`` (exploring arm); UCB
+    ``random(runs)`` (tie-break); softmax and gradient ``random(runs)`` (sample). The task
+    stream gives ``standard_normal(runs)`` (reward noise), then, if ``walk_std`` > 0,
+    ``standard_normal((k, runs))`` (the walk).
     """
     p, env = _params(method, kwargs)
     if int(runs) != runs or runs < 1 or int(steps) != steps or steps < 1:
         raise ValueError(f"runs and steps must be positive integers, got {runs!r}, {steps!r}")
+    runs, steps, k = int(runs), int(steps), int(env["k"])
     task_seq, agent_seq = np.random.SeedSequence(seed).spawn(2)
-    task, agent = np.random.default_rng(task_seq), np.random.default_rng(agent_seq)
-    k, rows = int(env["k"]), np.arange(runs)
-    q = env["q_mean"] + env["q_std"] * task.standard_normal((runs, k))
-    Q = np.full((runs, k), float(p.get("initial", 0.0)))
-    N = np.zeros((runs, k))
-    H = np.zeros((runs, k))
-    mean_reward = np.zeros(runs)
+    task, rng = np.random.default_rng(task_seq), np.random.default_rng(agent_seq)
+    if q_star is None:  # all arrays are (k, runs): column reductions are the fast ones
+        q = env["q_mean"] + env["q_std"] * task.standard_normal((k, runs))
+    else:
+        q = np.array(q_star, dtype=np.float64).T.copy()
+        if q.shape != (k, runs) or not np.isfinite(q).all():
+            raise ValueError(f"q_star must be a finite (runs, k) = ({runs}, {k}) array")
+    agent = _GradientBandit(k, runs, p) if method == "gradient" else _ActionValues(k, runs, p)
+    columns = np.arange(runs)
+    best = q.max(axis=0)
     rewards = np.empty((steps, runs))
     optimal = np.empty((steps, runs), dtype=bool)
-
-    for t in range(steps):
-        # ---- choose (agent stream: one array draw per kind of choice, in fixed order)
-        if method == "epsilon-greedy":
-            explore = agent.random(runs) < p["epsilon"]
-            a = _argmax_random_ties(Q, agent.random((runs, k)))
-            a = np.where(explore, agent.integers(0, k, runs), a)
-        elif method == "ucb":
-            with np.errstate(divide="ignore", invalid="ignore"):
-                bonus = p["c"] * np.sqrt(np.log(t + 1) / N)  # N = 0: +inf, tried first
-            a = _argmax_random_ties(np.where(N == 0, np.inf, Q + bonus), agent.random((runs, k)))
-        elif method == "softmax":
-            a = _sample(softmax(Q, p["tau"]), agent.random(runs))
-        else:
-            pi = softmax(H, 1.0)
-            a = _sample(pi, agent.random(runs))
-        # ---- the task pays (task stream)
-        R = q[rows, a] + env["reward_std"] * task.standard_normal(runs)
-        rewards[t] = R
-        optimal[t] = q[rows, a] == q.max(axis=1)
-        # ---- learn
-        if method == "gradient":
-            mean_reward += (R - mean_reward) / (t + 1)
-            baseline = mean_reward if p["baseline"] else 0.0
-            one_hot = np.zeros((runs, k))
-            one_hot[rows, a] = 1.0
-            H += p["alpha"] * (R - baseline)[:, None] * (one_hot - pi)
-        else:
-            N[rows, a] += 1
-            step = 1.0 / N[rows, a] if p["alpha"] is None else p["alpha"]
-            Q[rows, a] += step * (R - Q[rows, a])
+    for t in range(1, steps + 1):
+        a = agent.act(t, rng)
+        flat = a * runs + columns
+        q_a = q.reshape(-1)[flat]
+        R = q_a + env["reward_std"] * task.standard_normal(runs)
+        agent.learn(flat, a, R, t)
+        rewards[t - 1] = R
+        optimal[t - 1] = q_a == best
         if env["walk_std"] > 0:
-            q += env["walk_std"] * task.standard_normal((runs, k))
+            q += env["walk_std"] * task.standard_normal((k, runs))
+            best = q.max(axis=0)
 
     se = np.sqrt(runs)
     return TestbedResult(

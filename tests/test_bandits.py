@@ -3,6 +3,8 @@
 Tolerances come from the standard errors the testbed reports, not from magic numbers.
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -38,39 +40,93 @@ def test_common_random_numbers_and_determinism():
     assert not np.array_equal(a.average_reward, c.average_reward)
 
 
-def _scalar_epsilon_greedy(runs, steps, seed, epsilon, k=10):
-    """The book's pseudocode, one run and one step at a time, fed the same random numbers
-    in the same order as the vectorised testbed draws them."""
+def _scalar_testbed(method, runs, steps, seed, k=10, walk_std=0.0, **p):
+    """The book's pseudocode, one run and one step at a time, in plain Python, fed the
+    same random numbers in the same order as the vectorised testbed draws them."""
     task_seq, agent_seq = np.random.SeedSequence(seed).spawn(2)
-    task, agent = np.random.default_rng(task_seq), np.random.default_rng(agent_seq)
-    q = task.standard_normal((runs, k))
-    Q, N = np.zeros((runs, k)), np.zeros((runs, k))
+    task, rng = np.random.default_rng(task_seq), np.random.default_rng(agent_seq)
+    q = task.standard_normal((k, runs)).T.tolist()  # drawn (k, runs); q[r][a] here
+    Q = [[p.get("initial", 0.0)] * k for _ in range(runs)]
+    N = [[0] * k for _ in range(runs)]
+    H = [[0.0] * k for _ in range(runs)]
+    mean = [0.0] * runs
+    alpha = p.get("alpha")
     out = np.empty((steps, runs))
-    for t in range(steps):
-        explore, ties, arms = (
-            agent.random(runs),
-            agent.random((runs, k)),
-            agent.integers(0, k, runs),
-        )
+
+    def greedy(values, u):  # the ⌊u·m⌋-th of the m maximal arms
+        best = [i for i in range(k) if values[i] == max(values)]
+        return best[int(u * len(best))]
+
+    def draw(probs, u):  # inverse CDF
+        total = 0.0
+        for i, pr in enumerate(probs):
+            total += pr
+            if u < total:
+                return i
+        return k - 1
+
+    def gibbs(values, tau):
+        top = max(values)
+        e = [math.exp((v - top) / tau) for v in values]
+        return [x / sum(e) for x in e]
+
+    for t in range(1, steps + 1):
+        if method == "epsilon-greedy":
+            explore, tie, arm = rng.random(runs), rng.random(runs), rng.integers(0, k, runs)
+        else:
+            u = rng.random(runs)
         noise = task.standard_normal(runs)
         for r in range(runs):
-            if explore[r] < epsilon:
-                a = arms[r]
+            if method == "epsilon-greedy":
+                a = int(arm[r]) if explore[r] < p["epsilon"] else greedy(Q[r], tie[r])
+            elif method == "ucb":
+                upper = [
+                    math.inf
+                    if N[r][i] == 0
+                    else Q[r][i] + p["c"] * math.sqrt(math.log(t) / N[r][i])
+                    for i in range(k)
+                ]
+                a = greedy(upper, u[r])
+            elif method == "softmax":
+                a = draw(gibbs(Q[r], p["tau"]), u[r])
             else:
-                best = [i for i in range(k) if Q[r, i] == Q[r].max()]
-                a = max(best, key=lambda i: ties[r, i])
-            R = q[r, a] + noise[r]
-            N[r, a] += 1
-            Q[r, a] += (R - Q[r, a]) / N[r, a]
-            out[t, r] = R
+                pi = gibbs(H[r], 1.0)
+                a = draw(pi, u[r])
+            R = q[r][a] + noise[r]
+            out[t - 1, r] = R
+            if method == "gradient":
+                mean[r] += (R - mean[r]) / t
+                step = p["alpha"] * (R - mean[r] if p["baseline"] else R)
+                for i in range(k):
+                    H[r][i] += step * ((i == a) - pi[i])
+            else:
+                N[r][a] += 1
+                Q[r][a] += (R - Q[r][a]) * (1 / N[r][a] if alpha is None else alpha)
+        if walk_std:
+            walk = task.standard_normal((k, runs))
+            for r in range(runs):
+                for i in range(k):
+                    q[r][i] += walk_std * walk[i, r]
     return out.mean(axis=1)
 
 
-def test_matches_a_scalar_reference_exactly():
-    vectorised = run_testbed("epsilon-greedy", runs=7, steps=60, seed=11, epsilon=0.2)
-    np.testing.assert_allclose(
-        vectorised.average_reward, _scalar_epsilon_greedy(7, 60, 11, 0.2), rtol=0, atol=1e-12
-    )
+@pytest.mark.parametrize(
+    ("method", "params"),
+    [
+        ("epsilon-greedy", {"epsilon": 0.2}),
+        ("epsilon-greedy", {"epsilon": 0.0, "initial": 5.0, "alpha": 0.1}),  # Figure 2.3
+        ("epsilon-greedy", {"epsilon": 0.1, "alpha": 0.1, "walk_std": 0.05}),  # Exercise 2.5
+        ("ucb", {"c": 2.0}),
+        ("softmax", {"tau": 0.5}),
+        ("gradient", {"alpha": 0.1, "baseline": True}),
+        ("gradient", {"alpha": 0.4, "baseline": False}),
+    ],
+)
+def test_matches_a_scalar_reference(method, params):
+    vectorised = run_testbed(method, runs=7, steps=60, seed=11, **params)
+    scalar = _scalar_testbed(method, 7, 60, 11, **params)
+    # same arms pulled with the same noise: equal up to float summation order
+    np.testing.assert_allclose(vectorised.average_reward, scalar, rtol=0, atol=1e-9)
 
 
 def test_epsilon_greedy_long_run_optimal_rate():

@@ -16,7 +16,7 @@ Sutton & Barto (2018), sections 2.2–2.8; decks 000 and 003.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -82,6 +82,15 @@ class TestbedResult:
     average_reward_se: NDArray[np.float64]
     optimal_action: NDArray[np.float64]
     optimal_action_se: NDArray[np.float64]
+    run_average_reward: NDArray[np.float64]  # (runs,): each run's reward averaged over steps
+
+    @property
+    def overall_average_reward(self) -> tuple[float, float]:
+        """The reward averaged over all steps and runs (Figure 2.6's y), and its standard
+        error (runs are independent; steps within a run are not)."""
+        x = self.run_average_reward
+        se = float(x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else 0.0
+        return float(x.mean()), se
 
 
 def _check(name: str, value: Any, low: float, high: float, *, open_low: bool = False) -> float:
@@ -260,4 +269,164 @@ def run_testbed(
         average_reward_se=rewards.std(axis=1, ddof=1) / se if runs > 1 else np.zeros(steps),
         optimal_action=optimal.mean(axis=1),
         optimal_action_se=optimal.std(axis=1, ddof=1) / se if runs > 1 else np.zeros(steps),
+        run_average_reward=rewards.mean(axis=0),
     )
+
+
+# ---------------------------------------------------------------------------- figures
+@dataclass(frozen=True)
+class Curve:
+    """One line of a figure: a method with its parameters (``run_testbed`` keywords)."""
+
+    label: str
+    method: str
+    params: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """A figure of Sutton & Barto chapter 2: its curves (2.2–2.5) or its parameter study
+    (2.6: per family, a ``run_testbed`` keyword swept over powers of 2)."""
+
+    number: str
+    title: str
+    curves: tuple[Curve, ...] = ()
+    panels: tuple[str, ...] = ("average_reward", "optimal_action")
+    env: dict[str, Any] = field(default_factory=dict)
+    # family label -> (method, fixed params, swept keyword, exponents of 2)
+    sweeps: dict[str, tuple[str, dict[str, Any], str, tuple[int, ...]]] = field(
+        default_factory=dict
+    )
+
+
+FIGURES: dict[str, FigureSpec] = {
+    "2.2": FigureSpec(
+        "2.2",
+        "ε-greedy action-value methods with sample averages",
+        (
+            Curve("ε = 0 (greedy)", "epsilon-greedy", {"epsilon": 0.0}),
+            Curve("ε = 0.01", "epsilon-greedy", {"epsilon": 0.01}),
+            Curve("ε = 0.1", "epsilon-greedy", {"epsilon": 0.1}),
+        ),
+    ),
+    "2.3": FigureSpec(
+        "2.3",
+        "optimistic initial values (α = 0.1)",
+        (
+            Curve(
+                "optimistic, greedy: Q₁ = 5, ε = 0",
+                "epsilon-greedy",
+                {"epsilon": 0.0, "initial": 5.0, "alpha": 0.1},
+            ),
+            Curve(
+                "realistic, ε-greedy: Q₁ = 0, ε = 0.1",
+                "epsilon-greedy",
+                {"epsilon": 0.1, "initial": 0.0, "alpha": 0.1},
+            ),
+        ),
+    ),
+    "2.4": FigureSpec(
+        "2.4",
+        "upper-confidence-bound action selection",
+        (
+            Curve("UCB c = 2", "ucb", {"c": 2.0}),
+            Curve("ε-greedy ε = 0.1", "epsilon-greedy", {"epsilon": 0.1}),
+        ),
+    ),
+    "2.5": FigureSpec(
+        "2.5",
+        "gradient bandit, q*(a) drawn around +4",
+        (
+            Curve("α = 0.1, with baseline", "gradient", {"alpha": 0.1, "baseline": True}),
+            Curve("α = 0.4, with baseline", "gradient", {"alpha": 0.4, "baseline": True}),
+            Curve("α = 0.1, without baseline", "gradient", {"alpha": 0.1, "baseline": False}),
+            Curve("α = 0.4, without baseline", "gradient", {"alpha": 0.4, "baseline": False}),
+        ),
+        env={"q_mean": 4.0},
+    ),
+    "2.6": FigureSpec(
+        "2.6",
+        "parameter study: average reward over the first 1000 steps",
+        panels=("overall_average_reward",),
+        sweeps={
+            "ε-greedy (ε)": ("epsilon-greedy", {}, "epsilon", tuple(range(-7, -1))),
+            "gradient bandit (α)": ("gradient", {"baseline": True}, "alpha", tuple(range(-5, 1))),
+            "UCB (c)": ("ucb", {}, "c", tuple(range(-4, 3))),
+            "greedy, optimistic, α = 0.1 (Q₁)": (
+                "epsilon-greedy",
+                {"epsilon": 0.0, "alpha": 0.1},
+                "initial",
+                tuple(range(-2, 3)),
+            ),
+        },
+    ),
+}
+
+
+@dataclass(frozen=True)
+class FigureData:
+    """What a figure shows: one ``TestbedResult`` per curve (per swept value for 2.6), and
+    the exact best average reward E[max_a q*(a)] of its tasks."""
+
+    spec: FigureSpec
+    results: dict[str, TestbedResult]  # 2.2-2.5: by curve label
+    sweeps: dict[str, list[tuple[float, TestbedResult]]]  # 2.6: family -> (value, result)
+    best_average_reward: float
+
+
+def reproduce_figure(
+    number: str,
+    runs: int = 2000,
+    steps: int = 1000,
+    seed: int = 0,
+    progress: Any = None,
+) -> FigureData:
+    """Run every curve of Sutton & Barto's Figure ``number`` ("2.2" … "2.6") on the same
+    tasks (common random numbers). ``progress(n_total)`` may return a callable advanced
+    once per testbed (e.g. a tqdm bar's ``update``)."""
+    if number not in FIGURES:
+        raise ValueError(f"figure must be one of {list(FIGURES)}, got {number!r}")
+    spec = FIGURES[number]
+    jobs: list[tuple[str, float | None, str, dict[str, Any]]] = [
+        (c.label, None, c.method, c.params) for c in spec.curves
+    ]
+    for family, (method, fixed, key, exponents) in spec.sweeps.items():
+        jobs += [(family, 2.0**e, method, {**fixed, key: 2.0**e}) for e in exponents]
+    tick = progress(len(jobs)) if progress is not None else None
+    results: dict[str, TestbedResult] = {}
+    sweeps: dict[str, list[tuple[float, TestbedResult]]] = {}
+    for label, value, method, params in jobs:
+        r = run_testbed(method, runs=runs, steps=steps, seed=seed, **params, **spec.env)
+        if value is None:
+            results[label] = r
+        else:
+            sweeps.setdefault(label, []).append((value, r))
+        if tick is not None:
+            tick(1)
+    env = {**_ENV_DEFAULTS, **spec.env}
+    best = expected_max_reward(env["k"], env["q_mean"], env["q_std"])
+    return FigureData(spec, results, sweeps, best)
+
+
+def figure_table(data: FigureData) -> str:
+    """The numbers behind a figure, as text: per curve the average reward and % optimal
+    action over the last 10% of steps (± one standard error); for 2.6 the overall average
+    reward at every swept value."""
+    lines = [
+        f"Sutton & Barto Figure {data.spec.number}: {data.spec.title}",
+        f"best possible average reward E[max_a q*(a)] = {data.best_average_reward:.4f} (exact)",
+    ]
+    for label, r in data.results.items():
+        tail = max(1, r.average_reward.size // 10)
+        reward, reward_se = r.average_reward[-tail:].mean(), r.average_reward_se[-tail:].mean()
+        best, best_se = r.optimal_action[-tail:].mean(), r.optimal_action_se[-tail:].mean()
+        lines.append(
+            f"  {label:40s} last {tail} steps: reward {reward:.3f} ± {reward_se:.3f}"
+            f"   optimal {100 * best:5.1f}% ± {100 * best_se:.1f}"
+        )
+    for family, points in data.sweeps.items():
+        lines.append(f"  {family}")
+        for value, r in points:
+            mean, se = r.overall_average_reward
+            lines.append(f"    {value:>9.5g}   {mean:.3f} ± {se:.3f}")
+    return "\n".join(lines)

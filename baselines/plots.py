@@ -1,4 +1,4 @@
-"""PNG figures of a comparison (matplotlib, headless)."""
+"""PNG figures of comparisons and of the bandit testbed (matplotlib, headless)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from baselines.bandits import FigureData
 from baselines.truth import Judgement, TabularTruth
 
 if TYPE_CHECKING:
@@ -87,6 +88,47 @@ def curve_figure(result: Comparison, path: Path) -> None:
     bottom.set_xlabel("environment steps")
     bottom.set_ylabel("|V̂ − V|")
     bottom.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+_PANEL_LABELS = {
+    "average_reward": "average reward",
+    "optimal_action": "% optimal action",
+    "overall_average_reward": "average reward over all steps",
+}
+
+
+def bandit_figure(data: FigureData, path: Path) -> None:
+    """Sutton & Barto's Figures 2.2–2.6 with the exact best average reward as a line."""
+    spec = data.spec
+    fig, axes = plt.subplots(len(spec.panels), 1, figsize=(7, 3.2 * len(spec.panels)))
+    axes = np.atleast_1d(axes)
+    best = data.best_average_reward
+    for ax, panel in zip(axes, spec.panels, strict=True):
+        if panel == "overall_average_reward":  # the parameter study, on a log2 axis
+            for family, points in data.sweeps.items():
+                x = [v for v, _ in points]
+                y, se = zip(*(r.overall_average_reward for _, r in points), strict=True)
+                ax.errorbar(x, y, yerr=se, marker="o", ms=3, capsize=2, label=family)
+            ax.set_xscale("log", base=2)
+            ax.set_xlabel("ε   α   c   Q₁")
+        else:
+            for label, r in data.results.items():
+                steps = np.arange(1, r.average_reward.size + 1)
+                y = getattr(r, panel)
+                scale = 100.0 if panel == "optimal_action" else 1.0
+                ax.plot(steps, scale * y, lw=0.9, label=label)
+            ax.set_xlabel("steps")
+        if panel == "optimal_action":
+            ax.axhline(100.0, color="k", lw=0.8, ls="--", label="always optimal")
+            ax.set_ylim(0, 101)
+        else:
+            ax.axhline(best, color="k", lw=0.8, ls="--", label=f"E[max q*] = {best:.4f} (exact)")
+        ax.set_ylabel(_PANEL_LABELS[panel])
+        ax.legend(fontsize=7)
+    axes[0].set_title(f"Sutton & Barto Figure {spec.number}: {spec.title}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)

@@ -1,4 +1,5 @@
-"""The ``rlbasics`` command line: list the environments, print their exact solutions."""
+"""The ``rlbasics`` command line: list the environments, print their exact solutions, train
+and judge learners, draw the bandit figures."""
 
 from __future__ import annotations
 
@@ -141,6 +142,86 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bandit(args: argparse.Namespace) -> int:
+    try:
+        from baselines import plots
+        from baselines.bandits import figure_table, reproduce_figure
+    except ImportError as exc:
+        raise SystemExit(
+            f"rlbasics bandit needs the baselines extra ({exc.name} is missing): "
+            "pip install -c constraints.txt -e '.[baselines]'"
+        ) from None
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from baselines.compare import atomic_write, check_writable
+
+    if args.runs < 1 or args.steps < 1:
+        raise SystemExit(
+            f"rlbasics: --runs and --steps must be >= 1, got {args.runs}, {args.steps}"
+        )
+    try:
+        out = check_writable(Path(args.out))
+    except OSError as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    bar = None
+
+    def progress(total: int):
+        nonlocal bar
+        bar = tqdm(
+            total=total,
+            desc=f"Figure {args.figure}",
+            unit="testbed",
+            file=sys.stderr,
+            disable=True if args.no_progress else None,
+        )
+        return bar.update
+
+    data = reproduce_figure(
+        args.figure, runs=args.runs, steps=args.steps, seed=args.seed, progress=progress
+    )
+    if bar is not None:
+        bar.close()
+    png, js = out / f"figure-{args.figure}.png", out / f"figure-{args.figure}.json"
+    atomic_write(png, lambda p: plots.bandit_figure(data, p))
+    curves = {
+        label: {
+            "method": r.method,
+            "params": r.params,
+            "average_reward": r.average_reward.tolist(),
+            "optimal_action": r.optimal_action.tolist(),
+        }
+        for label, r in data.results.items()
+    }
+    sweeps = {
+        family: [
+            {
+                "value": v,
+                "method": r.method,
+                "average_reward": r.overall_average_reward[0],
+                "se": r.overall_average_reward[1],
+            }
+            for v, r in points
+        ]
+        for family, points in data.sweeps.items()
+    }
+    record = {
+        "figure": args.figure,
+        "runs": args.runs,
+        "steps": args.steps,
+        "seed": args.seed,
+        "best_average_reward": data.best_average_reward,
+        "curves": curves,
+        "sweeps": sweeps,
+    }
+    text = json.dumps(record, indent=1)
+    atomic_write(js, lambda p: p.write_text(text + "\n"))
+    print(figure_table(data))
+    print(f"\nwrote {png} and {js} ({args.runs} runs x {args.steps} steps)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rlbasics", description="Textbook RL environments and their exact solutions."
@@ -200,6 +281,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("bandit", help="draw Sutton & Barto's Figures 2.2-2.6 (10-armed testbed)")
+    p.add_argument("--figure", required=True, choices=("2.2", "2.3", "2.4", "2.5", "2.6"))
+    p.add_argument("--runs", type=int, default=2000, help="independent tasks (book: 2000)")
+    p.add_argument("--steps", type=int, default=1000, help="pulls per task (book: 1000)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=".", help="directory for figure-N.png and figure-N.json")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_bandit)
     return parser
 
 

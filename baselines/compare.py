@@ -22,9 +22,11 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import rl_envs
-from baselines.truth import Judgement, TabularTruth
+from baselines.truth import BanditTaskTruth, Judgement, TabularTruth, Truth, aggregate
+from rl_envs.envs.bandit import KArmedBanditEnv
 
 #: Keys every ``--json`` result has (sweeps and acceptance checks read them).
 REQUIRED_KEYS = (
@@ -94,6 +96,8 @@ class Comparison:
 
     def summary(self) -> str:
         m = self.metrics
+        if "tasks" in m:
+            return self._bandit_summary()
         lines = [
             f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
             f"{self.wall_seconds:.1f} s",
@@ -127,14 +131,47 @@ class Comparison:
             lines.append(f"not optimal at the end (first optimal: {first})")
         return "\n".join(lines)
 
+    def _bandit_summary(self) -> str:
+        m = self.metrics
+        n, wrong = m["tasks"], m["wrong_tasks"]
+        lines = [
+            f"{self.env_id}  {self.algo}  {self.timesteps} pulls x {n} tasks  seed {self.seed}  "
+            f"{self.wall_seconds:.1f} s",
+            f"greedy arm optimal    {n - len(wrong)}/{n} tasks"
+            + (f"   wrong in tasks {wrong}" if wrong else ""),
+            f"normalised score      {m['normalized_score']:.4f}   (greedy arm, exact, mean)",
+        ]
+        if "normalized_score_stochastic" in m:
+            lines.append(
+                f"                      {m['normalized_score_stochastic']:.4f}   (stochastic "
+                f"policy; P(optimal arm) {m['optimal_action_probability']:.3f})"
+            )
+        lines.append(
+            f"regret max            {m['policy_value_gap_max']:.4g}   (max q* − q*(greedy))"
+        )
+        if "q_error_max" in m:
+            lines.append(f"|Q̂ − q*| max/mean     {m['q_error_max']:.4g} / {m['q_error_mean']:.4g}")
+        if "value_error_max" in m:
+            lines.append(
+                f"value error max/mean  {m['value_error_max']:.4g} / {m['value_error_mean']:.4g}"
+            )
+        return "\n".join(lines)
+
 
 def _jsonable(value: Any) -> Any:
     return value if isinstance(value, str | int | float | bool | list | dict | None) else str(value)
 
 
-def truth_for(env: gym.Env) -> TabularTruth:
-    """The exact truth of an env (one entry per kind of system)."""
+def truth_for(env: gym.Env) -> Truth:
+    """The exact truth of an env (one entry per kind of system). A bandit's truth is that of
+    its current task; :func:`compare` draws several tasks and judges each."""
+    if isinstance(env.unwrapped, KArmedBanditEnv):
+        return BanditTaskTruth(env.unwrapped.q_star, gamma=env.unwrapped.gamma)
     return TabularTruth.from_env(env)
+
+
+#: Independent tasks ``compare`` trains on for a bandit, unless told otherwise.
+BANDIT_TASKS = 20
 
 
 # ---------------------------------------------------------------------------- files
@@ -169,12 +206,16 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
         raise
 
 
-def _save(result: Comparison, agent: Any, truth: TabularTruth, out: Path) -> None:
+def _save(result: Comparison, agent: Any, truth: Truth, out: Path) -> None:
     from baselines import plots
 
-    atomic_write(out / "model.zip", lambda p: agent.save(p))
+    if isinstance(truth, TabularTruth):  # a bandit's agents are saved per task, as trained
+        atomic_write(out / "model.zip", lambda p: agent.save(p))
     atomic_write(out / "report.txt", lambda p: p.write_text(result.report + "\n"))
-    atomic_write(out / "values.png", lambda p: plots.values_figure(truth, result.judgement, p))
+    if isinstance(truth, TabularTruth):
+        atomic_write(out / "values.png", lambda p: plots.values_figure(truth, result.judgement, p))
+    else:
+        atomic_write(out / "online.png", lambda p: plots.bandit_online_figure(result, p))
     atomic_write(out / "curve.png", lambda p: plots.curve_figure(result, p))
     text = json.dumps(result.to_dict(), indent=2)
     atomic_write(out / "result.json", lambda p: p.write_text(text + "\n"))  # last: complete
@@ -192,31 +233,31 @@ def compare(
     eval_freq: int | None = None,
     progress_bar: bool = False,
     verbose: int = 0,
+    tasks: int | None = None,
 ) -> Comparison:
     """Train ``algo`` on ``env_id`` and judge it against the env's exact solution.
 
+    On a bandit (``RLBasics/KArmedBandit-v0``) the agent learns ``tasks`` independent
+    tasks, a fresh agent on each fixed task for ``timesteps`` pulls (γ = 0: a pull's value
+    is its reward); the metrics are averaged over the tasks, and the pulls it made while
+    learning are set beside ε-greedy (ε = 0.1) and UCB (c = 2) on the same tasks.
+
     Args:
-        env_id: a registered id with an exact model (``rlbasics envs``).
+        env_id: a registered id with an exact truth (``rlbasics envs``).
         algo: one of :data:`ALGOS`.
         timesteps: training budget; default the hyperparameter file's ``n_timesteps``.
-        seed: seeds the agent and the environments.
-        out: a directory for the SB3 zip, ``result.json``, ``report.txt``, ``values.png``,
-            ``curve.png`` and SB3's ``progress.csv``; checked for writability first.
+        seed: seeds the agent and the environments (bandit: the tasks too).
+        out: a directory for the SB3 zip, ``result.json``, ``report.txt``, ``values.png``
+            (bandit: ``online.png``), ``curve.png`` and SB3's ``progress.csv`` (bandit: the
+            zip and the CSV in ``task-<i>/`` per task); checked for writability first.
         hyperparams: an rl-zoo3 YAML file to read the entry from, a dict of overrides
             applied on top of the shipped entry, or ``"defaults"``: SB3's defaults (only γ
             set to the env's) with the shipped entry's budget.
         eval_freq: steps between exact evaluations (default: 1/50 of the budget).
         progress_bar: draw a tqdm bar on stderr.
         verbose: SB3's verbosity (1: its log table on stdout).
+        tasks: bandits only: how many tasks (default :data:`BANDIT_TASKS`).
     """
-    from baselines.sb3 import (
-        GroundTruthCallback,
-        ProgressCallback,
-        load_hyperparams,
-        make_agent,
-        reward_scale,
-    )
-
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
     if ":" in env_id:  # gymnasium's "module:Namespace/Id-v0": import the module, keep the id
@@ -224,6 +265,8 @@ def compare(
         importlib.import_module(module)
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}")
+    from baselines.sb3 import load_hyperparams
+
     if isinstance(hyperparams, dict):
         entry = {**load_hyperparams(algo, env_id), **hyperparams}
     elif hyperparams == "defaults":
@@ -231,52 +274,217 @@ def compare(
         entry = {"n_timesteps": shipped["n_timesteps"]} if "n_timesteps" in shipped else {}
     else:
         entry = load_hyperparams(algo, env_id, hyperparams)
-    truth = truth_for(gym.make(env_id))
+    env = gym.make(env_id)
+    bandit = isinstance(env.unwrapped, KArmedBanditEnv)
+    if tasks is not None and not bandit:
+        raise ValueError(f"tasks is for bandit envs only; {env_id} is not one")
+    tasks = BANDIT_TASKS if tasks is None else tasks
+    if int(tasks) != tasks or tasks < 1:
+        raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
     budget = int(timesteps if timesteps is not None else entry.get("n_timesteps", 100_000))
     if budget < 1:
         raise ValueError(f"timesteps must be a positive integer, got {timesteps!r}")
     entry["n_timesteps"] = budget
     eval_freq = max(1, budget // 50) if eval_freq is None else eval_freq
-    scale = reward_scale(entry)  # learned values are judged in the env's own units
     if out is not None:
         out = check_writable(out)
         # result.json is written last and marks a finished run: never leave a stale one
         (out / "result.json").unlink(missing_ok=True)
+    run = _Run(env_id, algo, budget, seed, entry, eval_freq, progress_bar, verbose, out)
+    if bandit:
+        result, agent, truth = _train_bandit(run, env.unwrapped, int(tasks))
+    else:
+        result, agent, truth = _train_tabular(run, TabularTruth.from_env(env))
+    env.close()
+    if out is not None:
+        _save(result, agent, truth, out)
+    agent.get_env().close()
+    return result
 
-    start = time.perf_counter()
+
+@dataclass(frozen=True)
+class _Run:
+    """What one ``compare`` call asked for, after validation."""
+
+    env_id: str
+    algo: str
+    budget: int
+    seed: int
+    entry: dict[str, Any]
+    eval_freq: int
+    progress_bar: bool
+    verbose: int
+    out: Path | None
+
+
+def _train_one(
+    run: _Run, truth: Truth, *, seed: int, log_dir: Path | None, bar: Any = None, **env_kwargs: Any
+) -> tuple[Any, Any, Any]:
+    from baselines.sb3 import (
+        GroundTruthCallback,
+        OnlineCallback,
+        ProgressCallback,
+        make_agent,
+        reward_scale,
+    )
+
+    scale = reward_scale(run.entry)  # learned values are judged in the env's own units
     agent = make_agent(
-        algo,
-        env_id,
+        run.algo,
+        run.env_id,
         gamma=truth.gamma,
         seed=seed,
-        hyperparams=entry,
-        log_dir=out,
-        verbose=verbose,
+        hyperparams=run.entry,
+        log_dir=log_dir,
+        verbose=run.verbose,
+        env_kwargs=env_kwargs or None,
     )
-    truth_cb = GroundTruthCallback(truth, eval_freq=eval_freq, value_scale=scale)
-    callbacks = [truth_cb]
-    if progress_bar:
-        callbacks.append(ProgressCallback(budget, truth_cb))
-    agent.learn(total_timesteps=budget, callback=callbacks)
-    judgement = truth_cb.last
-    wall = time.perf_counter() - start
+    truth_cb = GroundTruthCallback(truth, eval_freq=run.eval_freq, value_scale=scale)
+    online = OnlineCallback(value_scale=scale)
+    callbacks = [truth_cb, online]
+    if run.progress_bar:
+        callbacks.append(ProgressCallback(run.budget, truth_cb, bar=bar))
+    agent.learn(total_timesteps=run.budget, callback=callbacks)
+    return agent, truth_cb, online
 
+
+def _train_tabular(run: _Run, truth: TabularTruth) -> tuple[Comparison, Any, Truth]:
+    start = time.perf_counter()
+    agent, truth_cb, _ = _train_one(run, truth, seed=run.seed, log_dir=run.out)
+    judgement = truth_cb.last
     result = Comparison(
-        env_id=env_id,
-        algo=algo,
-        timesteps=budget,
-        seed=seed,
-        hyperparams=entry,
+        env_id=run.env_id,
+        algo=run.algo,
+        timesteps=run.budget,
+        seed=run.seed,
+        hyperparams=run.entry,
         metrics=judgement.metrics,
         curve=truth_cb.history,
         steps_to_optimal=truth_cb.steps_to_optimal,
         first_optimal=truth_cb.first_optimal,
         timesteps_trained=int(agent.num_timesteps),
-        wall_seconds=wall,
+        wall_seconds=time.perf_counter() - start,
         report=truth.report(judgement),
         judgement=judgement,
     )
-    if out is not None:
-        _save(result, agent, truth, out)
-    agent.get_env().close()
-    return result
+    return result, agent, truth
+
+
+def bandit_tasks(env: KArmedBanditEnv, tasks: int, seed: int) -> np.ndarray:
+    """``tasks`` independent q* vectors (tasks, k) from the env's N(q_mean, q_std²); task i
+    from ``SeedSequence([seed, i])``, so the tasks of a seed never depend on their count."""
+    rows = []
+    for i in range(tasks):
+        rng = np.random.default_rng(np.random.SeedSequence([seed, i]))
+        rows.append(env.q_mean + env.q_std * rng.standard_normal(env.k))
+    return np.array(rows)
+
+
+def _train_bandit(run: _Run, env: KArmedBanditEnv, tasks: int) -> tuple[Comparison, Any, Truth]:
+    from baselines.bandits import run_testbed
+    from baselines.sb3 import progress_bar
+
+    start = time.perf_counter()
+    q_star = bandit_tasks(env, tasks, run.seed)
+    bar = progress_bar(tasks * run.budget, desc=f"{tasks} tasks") if run.progress_bar else None
+    judgements, histories, rewards, optimal, reports = [], [], [], [], []
+    for i, q in enumerate(q_star):
+        truth = BanditTaskTruth(q, gamma=env.gamma)
+        log_dir = None if run.out is None else run.out / f"task-{i}"
+        agent, truth_cb, online = _train_one(
+            run,
+            truth,
+            seed=int(np.random.SeedSequence([run.seed, i, 1]).generate_state(1)[0]),
+            log_dir=log_dir,
+            bar=bar,
+            q_star=q.tolist(),
+        )
+        if log_dir is not None:
+            atomic_write(log_dir / "model.zip", lambda p, agent=agent: agent.save(p))
+        judgements.append(truth_cb.last)
+        histories.append(truth_cb.history)
+        rewards.append(online.rewards)
+        optimal.append(online.optimal)
+        reports.append(f"task {i}\n{truth.report(truth_cb.last)}")
+        if i < tasks - 1:
+            agent.get_env().close()
+    if bar is not None:
+        bar.close()
+    metrics = aggregate(judgements)
+    n_envs = int(run.entry.get("n_envs", 1))
+    online_reward = np.mean(rewards, axis=0)  # per vector step, averaged over tasks
+    online_optimal = np.mean(optimal, axis=0)
+    pulls = online_reward.size * n_envs
+    metrics.update(
+        average_reward=float(online_reward.mean()),
+        optimal_action=float(online_optimal.mean()),
+        best_average_reward=float(q_star.max(axis=1).mean()),
+        tasks=tasks,
+        wrong_tasks=[i for i, j in enumerate(judgements) if j.metrics["policy_agreement"] < 1],
+    )
+    arrays: dict[str, np.ndarray] = {
+        "q_star": q_star,
+        "online_reward": online_reward,
+        "online_optimal": online_optimal,
+        "pulls": n_envs * np.arange(1, online_reward.size + 1),
+    }
+    # the chapter-2 methods on the same tasks, for as many pulls
+    for name, method, params in (
+        ("epsilon_greedy", "epsilon-greedy", {"epsilon": 0.1}),
+        ("ucb", "ucb", {"c": 2.0}),
+    ):
+        r = run_testbed(method, runs=tasks, steps=pulls, seed=run.seed, q_star=q_star, **params)
+        metrics[f"average_reward_{name}"] = float(r.average_reward.mean())
+        metrics[f"optimal_action_{name}"] = float(r.optimal_action.mean())
+        arrays[f"{name}_reward"] = r.average_reward
+        arrays[f"{name}_optimal"] = r.optimal_action
+    curve = _mean_curve(histories)
+    first = next((row["timesteps"] for row in curve if row["optimal"] == 1.0), None)
+    since = None
+    for row in curve:
+        since = (row["timesteps"] if since is None else since) if row["optimal"] == 1.0 else None
+    judgement = Judgement(metrics=metrics, arrays=arrays)
+    result = Comparison(
+        env_id=run.env_id,
+        algo=run.algo,
+        timesteps=run.budget,
+        seed=run.seed,
+        hyperparams=run.entry,
+        metrics=metrics,
+        curve=curve,
+        steps_to_optimal=since,
+        first_optimal=first,
+        timesteps_trained=int(agent.num_timesteps),
+        wall_seconds=time.perf_counter() - start,
+        report=_bandit_report(metrics) + "\n\n" + "\n\n".join(reports),
+        judgement=judgement,
+    )
+    return result, agent, truth  # the last task's
+
+
+def _mean_curve(histories: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Per evaluation step, the tasks' rows averaged (``optimal``: fraction of tasks)."""
+    curve = []
+    for rows in zip(*histories, strict=True):
+        steps = {row["timesteps"] for row in rows}
+        if len(steps) != 1:  # every task has the same budget and evaluation schedule
+            raise RuntimeError(f"tasks were evaluated at different steps: {sorted(steps)}")
+        keys = [k for k, v in rows[0].items() if isinstance(v, int | float) and k != "timesteps"]
+        mean = {k: float(np.mean([float(row[k]) for row in rows])) for k in keys}
+        curve.append({"timesteps": rows[0]["timesteps"], **mean})
+    return curve
+
+
+def _bandit_report(m: dict[str, Any]) -> str:
+    return "\n".join(
+        [
+            f"{m['tasks']} tasks; best possible average reward {m['best_average_reward']:.4f} "
+            "(mean of max q*, exact)",
+            f"{'while learning':22s} {'average reward':>15s} {'% optimal action':>17s}",
+            f"{'agent':22s} {m['average_reward']:15.4f} {100 * m['optimal_action']:16.1f}%",
+            f"{'ε-greedy ε = 0.1':22s} {m['average_reward_epsilon_greedy']:15.4f} "
+            f"{100 * m['optimal_action_epsilon_greedy']:16.1f}%",
+            f"{'UCB c = 2':22s} {m['average_reward_ucb']:15.4f} "
+            f"{100 * m['optimal_action_ucb']:16.1f}%",
+        ]
+    )

@@ -132,3 +132,31 @@ def bandit_figure(data: FigureData, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)
+
+
+def bandit_online_figure(result: Comparison, path: Path) -> None:
+    """What the SB3 agent earned while learning, beside ε-greedy and UCB on the same tasks,
+    with the exact best average reward (mean over the tasks of max q*) as a line."""
+    a, m = result.judgement.arrays, result.metrics
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    steps = np.arange(1, a["epsilon_greedy_reward"].size + 1)
+    for label, x, reward, optimal in (
+        (f"{result.algo} (SB3)", a["pulls"], a["online_reward"], a["online_optimal"]),
+        ("ε-greedy ε = 0.1", steps, a["epsilon_greedy_reward"], a["epsilon_greedy_optimal"]),
+        ("UCB c = 2", steps, a["ucb_reward"], a["ucb_optimal"]),
+    ):
+        top.plot(x, reward, lw=0.8, label=label)
+        bottom.plot(x, 100 * optimal, lw=0.8, label=label)
+    best = m["best_average_reward"]
+    top.axhline(best, color="k", lw=0.8, ls="--", label=f"mean max q* = {best:.4f} (exact)")
+    bottom.axhline(100.0, color="k", lw=0.8, ls="--")
+    top.set_ylabel("average reward")
+    bottom.set_ylabel("% optimal action")
+    bottom.set_xlabel("pulls")
+    top.legend(fontsize=7)
+    top.set_title(
+        f"{result.env_id}  {result.algo}  {m['tasks']} tasks  seed {result.seed}", fontsize=9
+    )
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)

@@ -25,7 +25,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import HumanOutputFormat, Logger, configure
 
-from baselines.truth import Judgement, Learned, TabularTruth
+from baselines.truth import Judgement, Learned, Truth
 
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
@@ -209,7 +209,7 @@ class GroundTruthCallback(BaseCallback):
     """
 
     def __init__(
-        self, truth: TabularTruth, eval_freq: int = 1000, verbose: int = 0, value_scale: float = 1.0
+        self, truth: Truth, eval_freq: int = 1000, verbose: int = 0, value_scale: float = 1.0
     ) -> None:
         super().__init__(verbose)
         if int(eval_freq) < 1:
@@ -222,7 +222,7 @@ class GroundTruthCallback(BaseCallback):
         self._last_eval = -1
 
     def evaluate(self) -> Judgement:
-        learned = read_tabular(self.model, self.truth.model.n_states, self.value_scale)
+        learned = read_tabular(self.model, self.truth.n_states, self.value_scale)
         judgement = self.truth.judge(learned)
         row: dict[str, Any] = {"timesteps": int(self.num_timesteps)}
         for key, value in judgement.metrics.items():
@@ -261,21 +261,41 @@ class GroundTruthCallback(BaseCallback):
         self.evaluate()
 
 
-class ProgressCallback(BaseCallback):
-    """A tqdm bar on stderr (stdout stays clean for ``--json``), showing the exact score."""
+class OnlineCallback(BaseCallback):
+    """Records what the agent earns while it learns: per vector step, the mean reward over
+    the env copies and the fraction of copies whose action was optimal (``info["optimal"]``,
+    which the bandit env reports), in the env's own reward units."""
 
-    def __init__(self, total: int, truth_cb: GroundTruthCallback | None = None) -> None:
+    def __init__(self, value_scale: float = 1.0) -> None:
+        super().__init__()
+        self.value_scale = float(value_scale)
+        self.rewards: list[float] = []
+        self.optimal: list[float] = []
+
+    def _on_step(self) -> bool:
+        self.rewards.append(float(np.mean(self.locals["rewards"])) / self.value_scale)
+        self.optimal.append(float(np.mean([bool(i.get("optimal")) for i in self.locals["infos"]])))
+        return True
+
+
+class ProgressCallback(BaseCallback):
+    """A tqdm bar on stderr (stdout stays clean for ``--json``), showing the exact score.
+
+    ``bar``: an open bar to advance instead (several trainings on one bar); it is left open.
+    """
+
+    def __init__(
+        self, total: int, truth_cb: GroundTruthCallback | None = None, bar: Any = None
+    ) -> None:
         super().__init__()
         self.total = total
         self.truth_cb = truth_cb
+        self.bar = bar
+        self._owns_bar = bar is None
 
     def _on_training_start(self) -> None:
-        from tqdm import tqdm
-
-        # disable=None: drawn on a terminal only, so logs and CI output stay readable
-        self.bar = tqdm(
-            total=self.total, file=sys.stderr, unit="step", dynamic_ncols=True, disable=None
-        )
+        if self._owns_bar:
+            self.bar = progress_bar(self.total)
 
     def _on_step(self) -> bool:
         self.bar.update(self.training_env.num_envs)
@@ -289,7 +309,18 @@ class ProgressCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        self.bar.close()
+        if self._owns_bar:
+            self.bar.close()
+
+
+def progress_bar(total: int, desc: str | None = None) -> Any:
+    """A tqdm bar on stderr, drawn on a terminal only (disable=None), so logs and CI output
+    stay readable."""
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total, desc=desc, file=sys.stderr, unit="step", dynamic_ncols=True, disable=None
+    )
 
 
 def make_agent(
@@ -301,6 +332,7 @@ def make_agent(
     hyperparams: dict[str, Any],
     log_dir: str | Path | None = None,
     verbose: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> BaseAlgorithm:
     """An SB3 agent on a vectorised ``env_id`` with ``hyperparams`` (an rl-zoo3 entry).
 
@@ -308,7 +340,7 @@ def make_agent(
     since the exact truth it is judged against uses the env's. The logger writes CSV (and
     stdout if ``verbose``) into ``log_dir``, and makes no folder of its own: SB3 otherwise
     makes one in the system temp dir. (torch itself may keep a compile cache there; set
-    ``TORCHINDUCTOR_CACHE_DIR`` to move it.)
+    ``TORCHINDUCTOR_CACHE_DIR`` to move it.) ``env_kwargs`` go to ``gymnasium.make``.
     """
     if algo not in SB3_ALGOS:
         raise ValueError(f"algo must be one of {sorted(SB3_ALGOS)}, got {algo!r}")
@@ -328,6 +360,7 @@ def make_agent(
         env_id,
         n_envs=int(entry.get("n_envs", 1)),
         seed=seed,
+        env_kwargs=env_kwargs,
         wrapper_class=_Wrap(wrappers) if wrappers else None,
     )
     agent = SB3_ALGOS[algo](

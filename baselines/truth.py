@@ -59,7 +59,16 @@ class Judgement:
 class Truth(Protocol):
     """What :func:`~baselines.compare.compare` needs from a system's exact solution."""
 
+    gamma: float
+
+    @property
+    def n_states(self) -> int:
+        """How many observations a learner is read out on (0 … n_states − 1)."""
+        ...
+
     def judge(self, learned: Any) -> Judgement: ...
+
+    def reached_optimum(self, judgement: Judgement) -> bool: ...
 
     def report(self, judgement: Judgement) -> str: ...
 
@@ -117,6 +126,10 @@ class TabularTruth:
     @property
     def model(self) -> TabularModel:
         return self.env.model
+
+    @property
+    def n_states(self) -> int:
+        return self.model.n_states
 
     # ------------------------------------------------------------------ judging
     def normalized_score(self, J: float) -> float:
@@ -249,3 +262,109 @@ def _side_by_side(blocks: list[tuple[str, str]], gap: int = 4) -> str:
         ]
         lines.append((" " * gap).join(cells).rstrip())
     return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------- bandits
+@dataclass(frozen=True)
+class BanditTaskTruth:
+    """One bandit task's exact truth: its arms' true values q*(a).
+
+    A bandit is a one-step problem (γ = 0, one observation), so the exact value of a policy
+    π is Σ_a π(a) q*(a); the optimum is max_a q*(a) and uniform random earns the mean of q*.
+    Learned ``Q`` (one row) is compared arm by arm with q*; a critic ``V`` (PPO) with the
+    exact value of its own actor.
+    """
+
+    q_star: NDArray[np.float64]
+    gamma: float = 0.0
+    n_states: int = 1
+
+    @property
+    def return_optimal(self) -> float:
+        return float(self.q_star.max())
+
+    @property
+    def return_uniform(self) -> float:
+        return float(self.q_star.mean())
+
+    def normalized_score(self, J: float) -> float:
+        """(J − mean q*) / (max q* − mean q*): 1 for the best arm, 0 for uniform random."""
+        span = self.return_optimal - self.return_uniform
+        return 1.0 if span < 1e-12 else (J - self.return_uniform) / span
+
+    def judge(self, learned: Learned) -> Judgement:
+        q = self.q_star
+        if learned.Q is None and learned.probs is None:
+            raise ValueError("learned needs Q (a value-based learner) or probs (a policy)")
+        scores = np.asarray(learned.Q if learned.probs is None else learned.probs, dtype=float)
+        greedy = int(np.argmax(scores.reshape(-1)))
+        best = self.return_optimal
+        metrics: dict[str, Any] = {
+            "policy_agreement": float(q[greedy] == best),
+            "policy_value_gap_max": best - float(q[greedy]),
+            "normalized_score": self.normalized_score(float(q[greedy])),
+            "return_greedy": float(q[greedy]),
+            "return_optimal": best,
+            "return_uniform": self.return_uniform,
+        }
+        arrays: dict[str, NDArray] = {"q_star": q, "greedy": np.array([greedy])}
+        if learned.Q is not None:
+            Q = np.asarray(learned.Q, dtype=float).reshape(-1)
+            err = Q - q
+            metrics.update(
+                q_error_max=float(np.abs(err).max()),
+                q_error_mean=float(np.abs(err).mean()),
+                signed_q_error_mean=float(err[greedy]),
+                value_error_max=abs(float(Q.max()) - best),
+                value_error_mean=abs(float(Q.max()) - best),
+                value_error_signed_mean=float(Q.max()) - best,
+            )
+            arrays["Q_hat"] = Q
+        if learned.probs is not None:
+            probs = np.asarray(learned.probs, dtype=float).reshape(-1)
+            J = float(probs @ q)
+            metrics.update(
+                normalized_score_stochastic=self.normalized_score(J),
+                return_stochastic=J,
+                optimal_action_probability=float(probs[q == best].sum()),
+            )
+            arrays["probs"] = probs
+            if learned.V is not None:
+                err_v = float(np.asarray(learned.V, dtype=float).reshape(-1)[0]) - J
+                metrics.update(
+                    value_error_max=abs(err_v),
+                    value_error_mean=abs(err_v),
+                    value_error_signed_mean=err_v,
+                )
+        return Judgement(metrics=metrics, arrays=arrays)
+
+    def reached_optimum(self, judgement: Judgement) -> bool:
+        return judgement.metrics["policy_agreement"] == 1.0
+
+    def report(self, judgement: Judgement) -> str:
+        a = judgement.arrays
+        rows = [f"{'arm':>4} {'q*':>8}" + (f" {'Q̂':>8}" if "Q_hat" in a else "")
+                + (f" {'π':>7}" if "probs" in a else "")]  # fmt: skip
+        for arm, value in enumerate(a["q_star"]):
+            line = f"{arm:>4} {value:8.3f}"
+            if "Q_hat" in a:
+                line += f" {a['Q_hat'][arm]:8.3f}"
+            if "probs" in a:
+                line += f" {a['probs'][arm]:7.3f}"
+            marks = ("best" if value == a["q_star"].max() else "") + (
+                " greedy" if arm == a["greedy"][0] else ""
+            )
+            rows.append(f"{line}  {marks.strip()}".rstrip())
+        return "\n".join(rows)
+
+
+def aggregate(judgements: list[Judgement]) -> dict[str, Any]:
+    """Metrics of several independent tasks as one row: ``*_max`` keys take the maximum,
+    every other number the mean over tasks (``policy_agreement``: the fraction of tasks
+    whose greedy action is optimal)."""
+    keys = [k for k, v in judgements[0].metrics.items() if isinstance(v, int | float)]
+    out: dict[str, Any] = {}
+    for key in keys:
+        values = [j.metrics[key] for j in judgements]
+        out[key] = float(np.max(values) if key.endswith("_max") else np.mean(values))
+    return out

@@ -9,6 +9,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -125,6 +126,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             hyperparams=args.hyperparams,
             eval_freq=args.eval_freq,
             progress_bar=not args.no_progress,
+            tasks=args.tasks,
         )
     except (ValueError, TypeError, OSError, ImportError, RuntimeError) as exc:
         raise SystemExit(f"rlbasics: {exc}") from None
@@ -135,10 +137,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print()
     print(result.summary())
     if args.out:
-        print(
-            f"\nwrote {args.out}/: model.zip, result.json, report.txt, values.png, curve.png, "
-            "progress.csv"
-        )
+        names = sorted(p.name for p in Path(args.out).iterdir() if not p.name.startswith("."))
+        files = [n for n in names if not n.startswith("task-")]
+        if len(files) < len(names):
+            files.append(f"task-<i>/ for {len(names) - len(files)} tasks")
+        print(f"\nwrote {args.out}/: {', '.join(files)}")
     return 0
 
 
@@ -151,8 +154,6 @@ def cmd_bandit(args: argparse.Namespace) -> int:
             f"rlbasics bandit needs the baselines extra ({exc.name} is missing): "
             "pip install -c constraints.txt -e '.[baselines]'"
         ) from None
-    from pathlib import Path
-
     from tqdm import tqdm
 
     from baselines.compare import atomic_write, check_writable
@@ -277,6 +278,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         help="steps between exact evaluations (default: budget / 50)",
+    )
+    p.add_argument(
+        "--tasks",
+        type=int,
+        default=None,
+        help="bandit envs: independent tasks, a fresh agent on each (default 20)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")

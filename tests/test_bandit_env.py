@@ -73,3 +73,16 @@ def test_random_walk_moves_every_arm_by_walk_std():
 def test_bad_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
         gym.make("RLBasics/KArmedBandit-v0", **kwargs)
+
+
+def test_a_fixed_task_survives_resets():
+    env = gym.make("RLBasics/KArmedBandit-v0", q_star=[0.0, 1.0, -1.0], k=3)
+    env.reset(seed=0)
+    np.testing.assert_array_equal(env.unwrapped.q_star, [0.0, 1.0, -1.0])
+    env.reset(seed=1)
+    np.testing.assert_array_equal(env.unwrapped.q_star, [0.0, 1.0, -1.0])
+    assert env.unwrapped.optimal_action == 1
+    with pytest.raises(ValueError, match="q_star must be 3 finite numbers"):
+        gym.make("RLBasics/KArmedBandit-v0", k=3, q_star=[0.0, np.nan, 1.0])
+    with pytest.raises(ValueError, match="q_star must be 10 finite numbers"):
+        gym.make("RLBasics/KArmedBandit-v0", q_star=[0.0, 1.0])

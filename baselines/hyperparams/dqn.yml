@@ -68,3 +68,19 @@ RLBasics/RobotRoom-v0:
   target_update_interval: 1000
   exploration_initial_eps: 1.0
   exploration_final_eps: 1.0
+
+# The 10-armed bandit: one fresh agent per task, 1000 pulls each (the testbed's), γ = 0 (a
+# pull's value is its reward). A linear Q on the constant observation is a table of arm
+# values learned by Adam; ε decays from 1 to 0.05 over the first 100 pulls.
+RLBasics/KArmedBandit-v0:
+  n_timesteps: 1000
+  policy: 'MlpPolicy'
+  gamma: 0.0
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: 0.02
+  learning_starts: 10
+  train_freq: 1
+  batch_size: 64
+  target_update_interval: 1
+  exploration_fraction: 0.1
+  exploration_final_eps: 0.05

@@ -59,3 +59,19 @@ RLBasics/RobotRoom-v0:
   gae_lambda: 1.0
   ent_coef: 0.0
   clip_range: 0.2
+
+# The 10-armed bandit: one fresh agent per task, 1000 pulls each (the testbed's), γ = 0. A
+# linear softmax policy on the constant observation is the gradient bandit with a learned
+# baseline (the critic); short rollouts let it improve 50 times in 1000 pulls.
+RLBasics/KArmedBandit-v0:
+  n_timesteps: 1000
+  policy: 'MlpPolicy'
+  gamma: 0.0
+  n_envs: 1
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: 0.05
+  n_steps: 20
+  batch_size: 20
+  n_epochs: 10
+  gae_lambda: 1.0
+  ent_coef: 0.0

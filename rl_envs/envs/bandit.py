@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -31,7 +32,9 @@ class KArmedBanditEnv(gym.Env[int, int]):
     ``q_std=0`` and ``walk_std=0.01``).
 
     The task is non-associative: the observation is always 0. The exact truth of the
-    current task is on the unwrapped env: ``q_star`` and ``optimal_action``.
+    current task is on the unwrapped env: ``q_star`` and ``optimal_action``. Passing
+    ``q_star`` fixes the task: every reset then restores those values instead of drawing
+    new ones (one task learned over many episodes, as ``rlbasics compare`` trains SB3).
 
     ## Action Space
     ``Discrete(k)``: the arm to pull.
@@ -43,7 +46,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
     N(q*(a), ``reward_std``²) for pulling arm a.
 
     ## Starting State
-    q* ~ N(``q_mean``, ``q_std``²) per arm, drawn with ``self.np_random``.
+    q* ~ N(``q_mean``, ``q_std``²) per arm, drawn with ``self.np_random``; or the fixed
+    ``q_star`` if one was given.
 
     ## Episode End
     Truncated after ``steps`` pulls; never terminated. ``info["optimal"]`` says whether the
@@ -52,7 +56,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
 
     ## Arguments
     ``k=10``, ``q_mean=0``, ``q_std=1``, ``reward_std=1``, ``steps=1000``, ``walk_std=0``,
-    ``render_mode`` (``"ansi"`` or ``"rgb_array"``).
+    ``q_star=None`` (a fixed task: k finite values), ``render_mode`` (``"ansi"`` or
+    ``"rgb_array"``).
 
     ## References
     Sutton & Barto (2018), sections 2.1–2.3 (the 10-armed testbed, Figure 2.1) and
@@ -65,6 +70,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
     source: ClassVar[str] = "Sutton & Barto (2018), sections 2.1-2.3, the 10-armed testbed"
+    #: A bandit is a one-step problem: a pull's value is its own reward (learners use γ = 0).
+    gamma: ClassVar[float] = 0.0
 
     def __init__(
         self,
@@ -75,6 +82,7 @@ class KArmedBanditEnv(gym.Env[int, int]):
         reward_std: float = 1.0,
         steps: int = 1000,
         walk_std: float = 0.0,
+        q_star: Sequence[float] | None = None,
         render_mode: str | None = None,
     ) -> None:
         if int(k) != k or k < 2:
@@ -91,7 +99,16 @@ class KArmedBanditEnv(gym.Env[int, int]):
         self.render_mode = render_mode
         self.observation_space = spaces.Discrete(1)
         self.action_space = spaces.Discrete(self.k)
-        self._q = np.full(self.k, self.q_mean)
+        self._fixed: NDArray[np.float64] | None = None
+        if q_star is not None:
+            fixed = np.array(q_star, dtype=np.float64)
+            if fixed.shape != (self.k,) or not np.isfinite(fixed).all():
+                raise ValueError(
+                    f"q_star must be {self.k} finite numbers (one per arm), got {q_star!r}"
+                )
+            fixed.flags.writeable = False
+            self._fixed = fixed
+        self._q = np.full(self.k, self.q_mean) if self._fixed is None else self._fixed.copy()
         self._t = 0
 
     @property
@@ -108,7 +125,10 @@ class KArmedBanditEnv(gym.Env[int, int]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
         super().reset(seed=seed)
-        self._q = self.q_mean + self.q_std * self.np_random.standard_normal(self.k)
+        if self._fixed is None:
+            self._q = self.q_mean + self.q_std * self.np_random.standard_normal(self.k)
+        else:
+            self._q = self._fixed.copy()
         self._t = 0
         return 0, {}
 

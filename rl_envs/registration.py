@@ -15,6 +15,8 @@ _ENVS: dict[str, tuple[str, int | None]] = {
     f"{NAMESPACE}/RecyclingRobot-v0": ("rl_envs.envs.recycling_robot:RecyclingRobotEnv", 100),
     # the bandit truncates itself after its `steps` kwarg (1000 pulls by default)
     f"{NAMESPACE}/KArmedBandit-v0": ("rl_envs.envs.bandit:KArmedBanditEnv", None),
+    # truncates itself after its `horizon` kwarg (50 steps), which the exact solution uses
+    f"{NAMESPACE}/LinearQuadratic-v0": ("rl_envs.envs.linear_quadratic:LinearQuadraticEnv", None),
 }
 
 #: Every id this package registers.

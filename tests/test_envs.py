@@ -16,6 +16,7 @@ import rl_envs
 from tests.conftest import SPECS, TABULAR_IDS
 
 IDS = [spec.id for spec in SPECS]
+DISCRETE_IDS = [i for i in IDS if isinstance(gym.make(i).action_space, gym.spaces.Discrete)]
 
 
 def test_every_listed_id_is_registered_under_the_namespace():
@@ -32,18 +33,32 @@ def test_register_envs_is_idempotent():
     assert sorted(s.id for s in SPECS) == sorted(rl_envs.ENV_IDS)
 
 
+#: The checkers' *recommendations* a physical system declines on purpose: its state and
+#: control are in the deck's units (u = θ1·x + θ2 with the textbook θ), not rescaled to
+#: [-1, 1], and the state is unbounded. Anything else they say is an error.
+_RECOMMENDATIONS = (
+    r".*(symmetric and normalized|minimum value is -infinity|maximum value is infinity)"
+)
+
+
+def _strict(env_id: str) -> None:
+    warnings.simplefilter("error")
+    if isinstance(gym.make(env_id).action_space, gym.spaces.Box):
+        warnings.filterwarnings("default", message=_RECOMMENDATIONS)
+
+
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_check_env(env_id):
     env = gym.make(env_id)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
+        _strict(env_id)
         gym_check_env(env.unwrapped, skip_render_check=False)
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_sb3_check_env(env_id):
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
+        _strict(env_id)
         sb3_check_env(gym.make(env_id), warn=True)
 
 
@@ -126,7 +141,7 @@ def test_observations_are_ints_and_info_keys_are_ours(env_id):
         np.testing.assert_array_equal(info["action_mask"], env.unwrapped.action_masks())
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", DISCRETE_IDS)
 @pytest.mark.parametrize("action", [-1, 4, 3.0, "up", None])
 def test_invalid_action_is_rejected(env_id, action):
     env = gym.make(env_id)
@@ -137,7 +152,7 @@ def test_invalid_action_is_rejected(env_id, action):
         env.step(action)
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", DISCRETE_IDS)
 def test_numpy_integer_actions_are_accepted(env_id):
     env = gym.make(env_id)
     env.reset(seed=0)

@@ -5,6 +5,7 @@ from rl_envs.envs.base import TabularEnv
 from rl_envs.envs.cliff_room import CliffRoomEnv, cliff_room_model
 from rl_envs.envs.grid import GridLayout
 from rl_envs.envs.gridworld import GridWorldEnv, gridworld_model
+from rl_envs.envs.linear_quadratic import LinearQuadraticEnv, LQSystem
 from rl_envs.envs.recycling_robot import RecyclingRobotEnv, recycling_robot_model
 from rl_envs.envs.robot_room import RobotRoomEnv, robot_room_model
 
@@ -13,6 +14,8 @@ __all__ = [
     "GridLayout",
     "GridWorldEnv",
     "KArmedBanditEnv",
+    "LQSystem",
+    "LinearQuadraticEnv",
     "RecyclingRobotEnv",
     "RobotRoomEnv",
     "TabularEnv",

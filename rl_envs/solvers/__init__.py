@@ -1,5 +1,6 @@
 """Exact solvers: the ground truth every learner in this project is judged against."""
 
+from rl_envs.solvers.lq import LQSolution, lq_evaluate, lq_solve
 from rl_envs.solvers.tabular import (
     TIE_ATOL,
     ConvergenceError,
@@ -20,10 +21,13 @@ __all__ = [
     "TIE_ATOL",
     "ConvergenceError",
     "ImproperPolicyError",
+    "LQSolution",
     "Solution",
     "action_values",
     "greedy_policy",
     "improper_states",
+    "lq_evaluate",
+    "lq_solve",
     "optimal_actions",
     "policy_evaluation",
     "policy_iteration",

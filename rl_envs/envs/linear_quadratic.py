@@ -1,0 +1,220 @@
+"""The scalar linear-quadratic system of deck 001 (TUM, "Reinforce", "Simple ES")."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import InvalidAction
+from numpy.typing import ArrayLike, NDArray
+
+from rl_envs.envs.base import check_render_mode
+
+
+@dataclass(frozen=True)
+class LQSystem:
+    """x' = a·(x + σ·ε) + c + b·u with ε ~ N(0, 1); cost ``state_cost``·x² + ``action_cost``·u²
+    per step (reward = −cost); x₀ ~ N(``x0_mean``, ``x0_std``²).
+
+    The one place the dynamics are written: the env's ``step``, the learners' batched
+    rollouts and the exact solvers (``rl_envs.solvers.lq_solve``, ``lq_evaluate``) all read
+    this object. Deck 001 writes the model as x_{t+1} = 1.1·N(x_t, 0.1²) + 0.1 + u_t: the
+    noise enters *before* the gain a, so its variance in x' is a²σ².
+    """
+
+    a: float = 1.1
+    b: float = 1.0
+    c: float = 0.1
+    sigma: float = 0.1
+    state_cost: float = 10.0
+    action_cost: float = 1.0
+    x0_mean: float = 0.0
+    x0_std: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("a", "b", "c", "sigma", "state_cost", "action_cost", "x0_mean", "x0_std"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float | np.floating | np.integer) or not math.isfinite(
+                value
+            ):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("sigma", "state_cost", "x0_std"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.action_cost <= 0:
+            raise ValueError(
+                f"action_cost must be > 0 (the optimal control is unbounded otherwise), "
+                f"got {self.action_cost}"
+            )
+        if self.b == 0:
+            raise ValueError("b must be non-zero: with b = 0 the action has no effect")
+
+    def reward(self, x: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
+        """−(state_cost·x² + action_cost·u²), elementwise."""
+        x, u = np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64)
+        return -(self.state_cost * x * x + self.action_cost * u * u)
+
+    def next_state(self, x: ArrayLike, u: ArrayLike, eps: ArrayLike) -> NDArray[np.float64]:
+        """a·(x + σ·ε) + c + b·u, elementwise, for standard normal ``eps``."""
+        x, u = np.asarray(x, dtype=np.float64), np.asarray(u, dtype=np.float64)
+        return self.a * (x + self.sigma * np.asarray(eps, dtype=np.float64)) + self.c + self.b * u
+
+    def initial_state(self, rng: np.random.Generator, size: int | None = None) -> Any:
+        """x₀ ~ N(x0_mean, x0_std²): a float, or an array of ``size`` draws."""
+        return self.x0_mean + self.x0_std * rng.standard_normal(size)
+
+
+class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """A scalar linear system with quadratic costs: the "control law" example of deck 001.
+
+    ## Description
+    The state x evolves as x' = a·(x + σ·ε) + c + b·u with ε ~ N(0, 1), i.e. deck 001's
+    x_{t+1} = 1.1·N(x_t, 0.1²) + 0.1 + u_t. Each step costs ``state_cost``·x² +
+    ``action_cost``·u² of the state and action at that step. An episode lasts ``horizon``
+    steps. The dynamics live in :class:`LQSystem` (``env.unwrapped.system``), which the exact
+    solvers read: ``rl_envs.solvers.lq_solve(system, horizon=T)`` is the optimum.
+
+    ## Action Space
+    ``Box(-max_action, max_action, (1,), float32)``: the control u. Actions outside the box
+    are clipped to it, as gymnasium's Pendulum does. The default bound, 20, never binds the
+    optimal policy where the system goes: u*(x) ≈ −1.0·x, and |x| reaches 20 with
+    probability below 1e-20 (x₀ has std 2, and the controlled state std is ~0.1).
+    Non-finite actions and actions of another shape raise
+    :class:`gymnasium.error.InvalidAction`.
+
+    ## Observation Space
+    ``Box(-inf, inf, (1,), float32)``: the state x. The state itself is kept in float64; a
+    state that overflows float32 (an unstable closed loop) raises ``OverflowError``.
+
+    ## Rewards
+    −(``state_cost``·x_t² + ``action_cost``·u_t²) for the state x_t the action u_t was
+    taken in. There is no terminal cost.
+
+    ## Starting State
+    x₀ ~ N(``x0_mean``, ``x0_std``²) = N(0, 2²), drawn with ``self.np_random``.
+
+    ## Episode End
+    Truncated after ``horizon`` steps; never terminated. The time step is not observed, so a
+    learner's policy is stationary; the exact optimum (time-varying gains) is an upper
+    bound on what it can reach.
+
+    ## Arguments
+    ``a=1.1``, ``b=1``, ``c=0.1``, ``sigma=0.1``, ``state_cost=10``, ``action_cost=1``,
+    ``x0_mean=0``, ``x0_std=2``, ``horizon=50``, ``max_action=20``, ``render_mode``
+    (``"ansi"``, or ``"rgb_array"``: the state as a dot on the axis [−5, 5], the last
+    control as a bar).
+
+    ## References
+    TUM lecture 11 "Reinforcement Learning" (deck 001), sections 3.1 "Connection to
+    Optimal Control" and 3.2/3.4 ("Reinforce", "Simple ES"); the Riccati solution of the
+    linear-quadratic regulator (Bertsekas, *Dynamic Programming and Optimal Control*,
+    section 4.1, with the affine term from c and the noise constant).
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 10}
+    source: ClassVar[str] = "TUM lecture 11 (deck 001), section 3: the scalar LQ system"
+
+    def __init__(
+        self,
+        *,
+        a: float = 1.1,
+        b: float = 1.0,
+        c: float = 0.1,
+        sigma: float = 0.1,
+        state_cost: float = 10.0,
+        action_cost: float = 1.0,
+        x0_mean: float = 0.0,
+        x0_std: float = 2.0,
+        horizon: int = 50,
+        max_action: float = 20.0,
+        render_mode: str | None = None,
+    ) -> None:
+        check_render_mode(render_mode, self.metadata)
+        self.system = LQSystem(a, b, c, sigma, state_cost, action_cost, x0_mean, x0_std)
+        if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
+            raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+        if not (math.isfinite(max_action) and max_action > 0):
+            raise ValueError(f"max_action must be a finite number > 0, got {max_action!r}")
+        self.horizon = int(horizon)
+        self.max_action = float(max_action)
+        self.render_mode = render_mode
+        self.action_space = spaces.Box(-self.max_action, self.max_action, (1,), np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (1,), np.float32)
+        self._x = 0.0
+        self._t = 0
+        self._last_u: float | None = None
+
+    @property
+    def state(self) -> float:
+        """The current state x (float64)."""
+        return self._x
+
+    def _obs(self) -> NDArray[np.float32]:
+        with np.errstate(over="ignore"):  # checked right below
+            obs = np.array([self._x], dtype=np.float32)
+        if not np.isfinite(obs).all():
+            raise OverflowError(
+                f"the state x = {self._x:.4g} does not fit the float32 observation: "
+                "the closed loop is unstable"
+            )
+        return obs
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        self._x = float(self.system.initial_state(self.np_random))
+        self._t = 0
+        self._last_u = None
+        return self._obs(), {}
+
+    def step(
+        self, action: ArrayLike
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        try:
+            u = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidAction(
+                f"action must be a number or shape (1,) array, got {action!r}"
+            ) from None
+        if u.shape not in ((1,), ()):
+            raise InvalidAction(f"action must have shape (1,), got shape {u.shape}")
+        if not np.isfinite(u).all():
+            raise InvalidAction(f"action must be finite, got {action!r}")
+        u = float(np.clip(u.reshape(-1)[0], -self.max_action, self.max_action))
+        reward = float(self.system.reward(self._x, u))
+        self._x = float(self.system.next_state(self._x, u, self.np_random.standard_normal()))
+        self._t += 1
+        self._last_u = u
+        return self._obs(), reward, False, self._t >= self.horizon, {"t": self._t}
+
+    def render(self) -> str | NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode")
+            return None
+        if self.render_mode == "ansi":
+            u = "-" if self._last_u is None else f"{self._last_u:+.3f}"
+            return f"t {self._t}/{self.horizon}  x {self._x:+.4f}  last u {u}\n"
+        h, w = 48, 256
+        img = np.full((h, w, 3), 255, dtype=np.uint8)
+        mid = w // 2
+
+        def col(v: float) -> int:
+            return int(np.clip(mid + v / 5.0 * (mid - 4), 0, w - 1))
+
+        img[h // 2, :] = 160  # the axis, x = 0 in the middle
+        img[:, mid] = 160
+        if self._last_u is not None:  # the last control, as a bar below the axis
+            lo, hi = sorted((mid, col(self._last_u)))
+            img[h // 2 + 6 : h // 2 + 12, lo : hi + 1] = (200, 120, 60)
+        x = col(self._x)
+        img[h // 2 - 6 : h // 2 + 1, max(0, x - 3) : x + 4] = (60, 90, 200)
+        return img

@@ -12,7 +12,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from baselines.bandits import FigureData
+from baselines.lq import LQRun
 from baselines.truth import Judgement, TabularTruth
+from rl_envs.envs.linear_quadratic import LQSystem
 
 if TYPE_CHECKING:
     from baselines.compare import Comparison
@@ -157,6 +159,46 @@ def bandit_online_figure(result: Comparison, path: Path) -> None:
     top.set_title(
         f"{result.env_id}  {result.algo}  {m['tasks']} tasks  seed {result.seed}", fontsize=9
     )
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path) -> None:
+    """Exact cost −J(θ_k) of every iterate against the optimum (a line), and the learned
+    control laws u(x) = θ1 x + θ2 against the optimal u*(x)."""
+    from rl_envs.solvers import lq_solve
+
+    first = next(iter(runs.values()))
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 7))
+    for label, run in runs.items():
+        k = np.arange(run.J.size)
+        cost = np.where(np.isfinite(run.J), -run.J, np.nan)
+        (line,) = top.semilogy(k, cost, lw=1.0, label=label)
+        if run.diverged_at is not None or not np.isfinite(run.J[-1]):
+            top.plot(k[np.isfinite(cost)][-1:], cost[np.isfinite(cost)][-1:], "x",
+                     color=line.get_color(), ms=8)  # fmt: skip
+            top.annotate(f"diverged at update {run.diverged_at or run.J.size - 1}",
+                         (k[np.isfinite(cost)][-1], cost[np.isfinite(cost)][-1]),
+                         fontsize=7, color=line.get_color())  # fmt: skip
+    top.axhline(-first.J_star, color="k", lw=0.8, ls="--",
+                label=f"optimum −J* = {-first.J_star:.3f} (Riccati)")  # fmt: skip
+    top.axhline(-first.J_star * 1.01, color="grey", lw=0.6, ls=":", label="within 1%")
+    top.set_xlabel("update")
+    top.set_ylabel("exact expected cost −J(θ)")
+    top.legend(fontsize=7)
+    x = np.linspace(-6, 6, 121)
+    sol = lq_solve(system, horizon=horizon)
+    bottom.plot(x, sol.action(x, 0), color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)")
+    for label, run in runs.items():
+        theta = run.thetas[-1]
+        if np.isfinite(run.J[-1]) and abs(theta).max() < 1e3:
+            bottom.plot(x, theta[0] * x + theta[1], lw=1, label=f"{label}: θ = ({theta[0]:.3f}, "
+                        f"{theta[1]:.3f})")  # fmt: skip
+    bottom.set_xlabel("x")
+    bottom.set_ylabel("u(x)")
+    bottom.legend(fontsize=7)
+    top.set_title(f"{first.method} on deck 001's LQ system, T = {horizon}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)

@@ -223,6 +223,66 @@ def cmd_bandit(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_lq(args: argparse.Namespace) -> int:
+    try:
+        from baselines import plots
+        from baselines.compare import atomic_write, check_writable
+        from baselines.lq import run_variants
+    except ImportError as exc:
+        raise SystemExit(
+            f"rlbasics lq needs the baselines extra ({exc.name} is missing): "
+            "pip install -c constraints.txt -e '.[baselines]'"
+        ) from None
+    if args.method == "ppo":
+        args.env_id, args.algo, args.hyperparams, args.eval_freq, args.tasks = (
+            "RLBasics/LinearQuadratic-v0", "ppo", None, None, None
+        )  # fmt: skip
+        args.timesteps = args.iterations
+        return cmd_compare(args)
+    system = rl_envs.envs.LQSystem()
+    try:
+        runs = run_variants(args.method, iterations=args.iterations, seed=args.seed)
+    except ValueError as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    summaries = {label: run.summary() for label, run in runs.items()}
+    out = None
+    if args.out:
+        try:
+            out = check_writable(Path(args.out))
+        except OSError as exc:
+            raise SystemExit(f"rlbasics: {exc}") from None
+        png, js = out / f"lq-{args.method}.png", out / f"lq-{args.method}.json"
+        atomic_write(png, lambda p: plots.lq_figure(runs, system, 50, p))
+        curves = {label: {**summaries[label], "J_curve": [None if not np.isfinite(j) else j
+                  for j in run.J.tolist()], "thetas": run.thetas.tolist()}
+                  for label, run in runs.items()}  # fmt: skip
+        text = json.dumps(curves, indent=1)
+        atomic_write(js, lambda p: p.write_text(text + "\n"))
+    if args.json:
+        print(json.dumps(summaries, indent=2))
+        return 0
+    first = next(iter(summaries.values()))
+    print(
+        f"deck 001's LQ system, T = 50: J* = {first['J_star']:.4f} (Riccati, time-varying); "
+        f"best stationary θ* = ({first['theta_star_stationary'][0]:.5f}, "
+        f"{first['theta_star_stationary'][1]:.5f}), J = {first['J_star_stationary']:.4f}"
+    )
+    for label, m in summaries.items():
+        if m["diverged_at"] is not None or not np.isfinite(m["J"]):
+            at = m["diverged_at"] or m["iterations"]
+            print(f"  {label:44s} diverged at update {at}")
+            continue
+        k = m["iterations_to_1pct"]
+        print(
+            f"  {label:44s} θ = ({m['theta'][0]:+.5f}, {m['theta'][1]:+.5f})  J = {m['J']:.4f}"
+            f"  J*/J = {m['normalized_score']:.4f}  within 1% of J* at update "
+            + ("never" if k is None else str(k))
+        )
+    if out is not None:
+        print(f"\nwrote {out}/lq-{args.method}.png and lq-{args.method}.json")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rlbasics", description="Textbook RL environments and their exact solutions."
@@ -297,6 +357,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=".", help="directory for figure-N.png and figure-N.json")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_bandit)
+
+    p = sub.add_parser(
+        "lq", help="deck 001's learners on the LQ system against the Riccati optimum"
+    )
+    p.add_argument("--method", required=True, choices=("reinforce", "es", "cma", "ppo"))
+    p.add_argument(
+        "--iterations",
+        type=int,
+        default=None,
+        help="updates (ppo: environment steps); default: the method's own",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=None, help="directory for the figure and the JSON curves")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (ppo)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_lq)
     return parser
 
 

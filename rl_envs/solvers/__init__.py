@@ -1,6 +1,6 @@
 """Exact solvers: the ground truth every learner in this project is judged against."""
 
-from rl_envs.solvers.lq import LQSolution, lq_evaluate, lq_solve
+from rl_envs.solvers.lq import LQSolution, lq_best_stationary, lq_evaluate, lq_solve
 from rl_envs.solvers.tabular import (
     TIE_ATOL,
     ConvergenceError,
@@ -26,6 +26,7 @@ __all__ = [
     "action_values",
     "greedy_policy",
     "improper_states",
+    "lq_best_stationary",
     "lq_evaluate",
     "lq_solve",
     "optimal_actions",

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.envs.linear_quadratic import LQSystem
 
-__all__ = ["LQSolution", "lq_evaluate", "lq_solve"]
+__all__ = ["LQSolution", "lq_best_stationary", "lq_evaluate", "lq_solve"]
 
 
 @dataclass(frozen=True)
@@ -181,3 +181,28 @@ def lq_evaluate(
     if not math.isfinite(total):  # float overflow of a wildly unstable loop
         return -math.inf
     return float(total)
+
+
+def lq_best_stationary(
+    system: LQSystem, *, horizon: int | None = None, gamma: float | None = None
+) -> tuple[NDArray[np.float64], float]:
+    """The best *stationary* affine policy θ = (θ1, θ2) and its exact return.
+
+    With a discount and no horizon this is the Riccati solution itself. Over a finite
+    horizon the optimum is time-varying, and a learner that does not observe t can only
+    reach the best stationary θ: found here by maximising the exact ``lq_evaluate`` (a
+    smooth function of two numbers; Nelder-Mead from the Riccati gains of step 0).
+    """
+    from scipy import optimize
+
+    horizon, gamma = _check(horizon, gamma)
+    sol = lq_solve(system, horizon=horizon, gamma=None if horizon and gamma == 1 else gamma)
+    if horizon is None:
+        return sol.gains.copy(), sol.expected_return
+    res = optimize.minimize(
+        lambda th: -lq_evaluate(system, th, horizon=horizon, gamma=gamma),
+        sol.gains[0],
+        method="Nelder-Mead",
+        options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 4000},
+    )
+    return np.asarray(res.x, dtype=np.float64), float(-res.fun)

@@ -1,0 +1,90 @@
+"""Deck 001's learners on the LQ system, judged by the exact return of every iterate."""
+
+import json
+
+import numpy as np
+import pytest
+
+from baselines.lq import DECK_POLICY_STD, cma_es, reinforce, rollout_returns, simple_es
+from rl_envs.cli import main
+from rl_envs.envs import LQSystem
+from rl_envs.solvers import lq_best_stationary, lq_evaluate, lq_solve
+
+SYSTEM = LQSystem()
+
+
+def test_batched_rollouts_sample_the_exact_return():
+    # the learners' rollouts use the same LQSystem as the env: their mean return agrees
+    # with the exact one, with and without exploration noise
+    rng = np.random.default_rng(1)
+    for std in (0.0, DECK_POLICY_STD):
+        r = rollout_returns(SYSTEM, [-0.9, 0.0], 50, rng, 20_000, std)["r"].sum(axis=0)
+        exact = lq_evaluate(SYSTEM, [-0.9, 0.0], horizon=50, policy_std=std)
+        assert abs(r.mean() - exact) < 4 * r.std() / np.sqrt(r.size)
+
+
+def test_best_stationary_policy_is_just_below_the_time_varying_optimum():
+    theta, J = lq_best_stationary(SYSTEM, horizon=50)
+    J_star = lq_solve(SYSTEM, horizon=50).expected_return
+    assert J_star > J > J_star * 1.001  # within 0.1%: only the last steps differ
+    np.testing.assert_allclose(theta, [-1.008945, -0.100722], atol=1e-5)
+    for d in ([1e-3, 0], [0, 1e-3], [-1e-3, 0], [0, -1e-3]):
+        assert lq_evaluate(SYSTEM, theta + np.array(d), horizon=50) < J
+
+
+def test_the_decks_plain_reinforce_diverges_and_the_tweaks_converge():
+    plain = reinforce(iterations=20)
+    assert plain.diverged_at is not None and plain.diverged_at <= 3
+    tuned = reinforce(iterations=200, reward_to_go=True, baseline=True, normalize=True)
+    assert tuned.diverged_at is None
+    assert tuned.J[-1] >= 1.01 * tuned.J_star
+    assert tuned.iterations_to(0.01) is not None
+    np.testing.assert_allclose(tuned.thetas[-1], tuned.theta_best, atol=0.05)
+
+
+def test_simple_es_needs_fitness_shaping():
+    assert simple_es(iterations=20).diverged_at is not None
+    shaped = simple_es(iterations=200, mirrored=True, fitness_shaping=True)
+    assert shaped.J[-1] >= 1.01 * shaped.J_star
+    np.testing.assert_allclose(shaped.thetas[-1], shaped.theta_best, atol=0.05)
+
+
+def test_cma_es_reaches_one_percent():
+    run = cma_es(iterations=40)
+    assert run.iterations_to(0.01) is not None and run.J[-1] >= 1.01 * run.J_star
+    assert run.thetas.shape == (41, 2)
+
+
+def test_runs_are_deterministic_for_a_seed():
+    a = reinforce(iterations=5, reward_to_go=True, baseline=True, normalize=True, seed=3)
+    b = reinforce(iterations=5, reward_to_go=True, baseline=True, normalize=True, seed=3)
+    np.testing.assert_array_equal(a.thetas, b.thetas)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: reinforce(alpha=0), r"alpha must be in \(0"),
+        (lambda: reinforce(policy_std=-1), "policy_std must be in"),
+        (lambda: reinforce(n_trajectories=0), "n_trajectories must be a positive integer"),
+        (lambda: reinforce(iterations=0), "iterations must be a positive integer"),
+        (lambda: reinforce(theta0=(1.0,)), "theta0 must be two finite numbers"),
+        (lambda: simple_es(population=5, mirrored=True), "population must be even"),
+        (lambda: simple_es(sigma=0), "sigma must be in"),
+    ],
+)
+def test_bad_input(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_cli(tmp_path, capsys):
+    assert main(["lq", "--method", "es", "--iterations", "30", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "J* = -51.5026" in out and "diverged at update" in out
+    assert (tmp_path / "lq-es.png").read_bytes()[:4] == b"\x89PNG"
+    record = json.loads((tmp_path / "lq-es.json").read_text())
+    assert len(record["mirrored + fitness shaping"]["J_curve"]) == 31
+    assert main(["lq", "--method", "cma", "--iterations", "5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["CMA-ES (cma package)"]["J_star"] == pytest.approx(-51.50257, abs=1e-5)

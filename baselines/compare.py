@@ -25,8 +25,16 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
-from baselines.truth import BanditTaskTruth, Judgement, TabularTruth, Truth, aggregate
+from baselines.truth import (
+    BanditTaskTruth,
+    Judgement,
+    LQTruth,
+    TabularTruth,
+    Truth,
+    aggregate,
+)
 from rl_envs.envs.bandit import KArmedBanditEnv
+from rl_envs.envs.linear_quadratic import LinearQuadraticEnv
 
 #: Keys every ``--json`` result has (sweeps and acceptance checks read them).
 REQUIRED_KEYS = (
@@ -98,6 +106,8 @@ class Comparison:
         m = self.metrics
         if "tasks" in m:
             return self._bandit_summary()
+        if "theta1" in m:
+            return self._control_summary()
         lines = [
             f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
             f"{self.wall_seconds:.1f} s",
@@ -130,6 +140,24 @@ class Comparison:
             first = "never" if self.first_optimal is None else f"at step {self.first_optimal}"
             lines.append(f"not optimal at the end (first optimal: {first})")
         return "\n".join(lines)
+
+    def _control_summary(self) -> str:
+        m = self.metrics
+        reached = "never" if self.first_optimal is None else f"first at step {self.first_optimal}"
+        if self.steps_to_optimal is not None:
+            reached += f", from step {self.steps_to_optimal} to the end"
+        return "\n".join(
+            [
+                f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
+                f"{self.wall_seconds:.1f} s",
+                f"normalised score      {m['normalized_score']:.4f}   (J*/J, exact)",
+                f"return                {m['return_greedy']:.4f}   optimal "
+                f"{m['return_optimal']:.4f}   best stationary {m['return_best_stationary']:.4f}",
+                f"|u(x) − u*(x)| max    {m['control_error_max']:.4g}   on x0's ±3 std"
+                f"   (affine fit residual {m['affine_residual_max']:.2g})",
+                f"within 1% of J*       {reached}",
+            ]
+        )
 
     def _bandit_summary(self) -> str:
         m = self.metrics
@@ -167,6 +195,8 @@ def truth_for(env: gym.Env) -> Truth:
     its current task; :func:`compare` draws several tasks and judges each."""
     if isinstance(env.unwrapped, KArmedBanditEnv):
         return BanditTaskTruth(env.unwrapped.q_star, gamma=env.unwrapped.gamma)
+    if isinstance(env.unwrapped, LinearQuadraticEnv):
+        return LQTruth.from_env(env)
     return TabularTruth.from_env(env)
 
 
@@ -209,11 +239,13 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
 def _save(result: Comparison, agent: Any, truth: Truth, out: Path) -> None:
     from baselines import plots
 
-    if isinstance(truth, TabularTruth):  # a bandit's agents are saved per task, as trained
+    if not isinstance(truth, BanditTaskTruth):  # a bandit's are saved per task, as trained
         atomic_write(out / "model.zip", lambda p: agent.save(p))
     atomic_write(out / "report.txt", lambda p: p.write_text(result.report + "\n"))
     if isinstance(truth, TabularTruth):
         atomic_write(out / "values.png", lambda p: plots.values_figure(truth, result.judgement, p))
+    elif isinstance(truth, LQTruth):
+        atomic_write(out / "control.png", lambda p: plots.control_figure(result, p))
     else:
         atomic_write(out / "online.png", lambda p: plots.bandit_online_figure(result, p))
     atomic_write(out / "curve.png", lambda p: plots.curve_figure(result, p))
@@ -294,7 +326,7 @@ def compare(
     if bandit:
         result, agent, truth = _train_bandit(run, env.unwrapped, int(tasks))
     else:
-        result, agent, truth = _train_tabular(run, TabularTruth.from_env(env))
+        result, agent, truth = _train_single(run, truth_for(env))
     env.close()
     if out is not None:
         _save(result, agent, truth, out)
@@ -348,7 +380,7 @@ def _train_one(
     return agent, truth_cb, online
 
 
-def _train_tabular(run: _Run, truth: TabularTruth) -> tuple[Comparison, Any, Truth]:
+def _train_single(run: _Run, truth: Truth) -> tuple[Comparison, Any, Truth]:
     start = time.perf_counter()
     agent, truth_cb, _ = _train_one(run, truth, seed=run.seed, log_dir=run.out)
     judgement = truth_cb.last

@@ -66,29 +66,26 @@ def curve_figure(result: Comparison, path: Path) -> None:
             [row["normalized_score_stochastic"] for row in result.curve],
             label="stochastic policy",
         )
-    top.plot(
-        steps,
-        [row["policy_agreement"] for row in result.curve],
-        lw=0.8,
-        alpha=0.7,
-        label="policy agreement",
-    )
+    if "policy_agreement" in result.curve[0]:
+        top.plot(
+            steps,
+            [row["policy_agreement"] for row in result.curve],
+            lw=0.8,
+            alpha=0.7,
+            label="policy agreement",
+        )
     top.axhline(1.0, color="k", lw=0.8, ls="--", label="optimum (exact)")
     top.axhline(0.0, color="grey", lw=0.8, ls=":", label="uniform random")
     top.set_ylabel("normalised score")
     top.set_ylim(bottom=max(-1.0, min(0.0, top.get_ylim()[0])))
     top.legend(fontsize=8)
     top.set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
-    bottom.semilogy(
-        steps, [max(row["value_error_max"], 1e-12) for row in result.curve], label="value error max"
-    )
-    bottom.semilogy(
-        steps,
-        [max(row["value_error_mean"], 1e-12) for row in result.curve],
-        label="value error mean",
-    )
+    errors = ("value_error_max", "value_error_mean", "control_error_max")
+    for key in (k for k in errors if k in result.curve[0]):
+        values = [max(row[key], 1e-12) for row in result.curve]
+        bottom.semilogy(steps, values, label=key.replace("_", " "))
     bottom.set_xlabel("environment steps")
-    bottom.set_ylabel("|V̂ − V|")
+    bottom.set_ylabel("|V̂ − V|" if "value_error_max" in result.curve[0] else "|u − u*|")
     bottom.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
@@ -199,6 +196,22 @@ def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path
     bottom.set_ylabel("u(x)")
     bottom.legend(fontsize=7)
     top.set_title(f"{first.method} on deck 001's LQ system, T = {horizon}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+def control_figure(result: Comparison, path: Path) -> None:
+    """The learned control law u(x) against the optimal u*(x) (Riccati, step 0)."""
+    a, m = result.judgement.arrays, result.metrics
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(a["x"], a["u_star"], color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)")
+    ax.plot(a["x"], a["u"], lw=1, label=f"{result.algo} mean action "
+            f"(θ ≈ {m['theta1']:.3f}, {m['theta2']:.3f})")  # fmt: skip
+    ax.set_xlabel("x")
+    ax.set_ylabel("u(x)")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{result.env_id}  {result.algo}  J*/J = {m['normalized_score']:.4f}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)

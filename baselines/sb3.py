@@ -25,7 +25,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import HumanOutputFormat, Logger, configure
 
-from baselines.truth import Judgement, Learned, Truth
+from baselines.truth import Judgement, Learned, LearnedControl, LQTruth, Truth
 
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
@@ -191,6 +191,25 @@ def read_tabular(agent: BaseAlgorithm, n_states: int, value_scale: float = 1.0) 
     return Learned(V=values, probs=probs / probs.sum(axis=1, keepdims=True))
 
 
+def read_control(agent: BaseAlgorithm, x: np.ndarray) -> LearnedControl:
+    """A continuous actor's mean action (clipped to the action bounds, as ``predict``
+    with ``deterministic=True`` acts) and its critic, at the states ``x``."""
+    obs, _ = agent.policy.obs_to_tensor(np.asarray(x, dtype=np.float32).reshape(-1, 1))
+    with torch.no_grad():
+        mean = agent.policy.get_distribution(obs).distribution.mean.cpu().numpy()[:, 0]
+        values = agent.policy.predict_values(obs).cpu().numpy()[:, 0]
+    space = agent.action_space
+    u = np.clip(mean.astype(np.float64), space.low[0], space.high[0])
+    return LearnedControl(x=np.asarray(x, dtype=np.float64), u=u, V=values.astype(np.float64))
+
+
+def read_out(agent: BaseAlgorithm, truth: Truth, value_scale: float = 1.0) -> Any:
+    """What ``truth.judge`` takes, read off the agent's networks."""
+    if isinstance(truth, LQTruth):
+        return read_control(agent, truth.grid)
+    return read_tabular(agent, truth.n_states, value_scale)
+
+
 # ---------------------------------------------------------------------------- training
 class GroundTruthCallback(BaseCallback):
     """Judges the agent against the exact truth every ``eval_freq`` environment steps.
@@ -222,7 +241,7 @@ class GroundTruthCallback(BaseCallback):
         self._last_eval = -1
 
     def evaluate(self) -> Judgement:
-        learned = read_tabular(self.model, self.truth.n_states, self.value_scale)
+        learned = read_out(self.model, self.truth, self.value_scale)
         judgement = self.truth.judge(learned)
         row: dict[str, Any] = {"timesteps": int(self.num_timesteps)}
         for key, value in judgement.metrics.items():

@@ -368,3 +368,93 @@ def aggregate(judgements: list[Judgement]) -> dict[str, Any]:
         values = [j.metrics[key] for j in judgements]
         out[key] = float(np.max(values) if key.endswith("_max") else np.mean(values))
     return out
+
+
+# ---------------------------------------------------------------------------- LQ system
+@dataclass(frozen=True)
+class LearnedControl:
+    """A continuous control law read off a learner: its mean action ``u`` at the states
+    ``x`` (a grid), and its critic ``V`` there if it has one."""
+
+    x: NDArray[np.float64]
+    u: NDArray[np.float64]
+    V: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True)
+class LQTruth:
+    """The exact optimum of the LQ system over the env's horizon, and exact judging of a
+    learned control law.
+
+    The learned u(x) on ``grid`` is fitted by least squares with an affine law θ1 x + θ2
+    (exact when the actor is linear, as the shipped PPO's is; ``affine_residual_max`` says
+    how far a nonlinear actor is from it) and that law is evaluated exactly. The score is
+    J*/J(θ): 1 at the optimum, 0.99 for 1% more expected cost. J* is the time-varying
+    Riccati optimum; ``return_best_stationary`` what a policy blind to t can reach.
+    ``policy_agreement`` and the value errors have no meaning here and are None.
+    """
+
+    system: Any
+    horizon: int
+    gamma: float
+    return_optimal: float
+    theta_best: NDArray[np.float64]
+    return_best_stationary: float
+    riccati_gains: NDArray[np.float64]
+    grid: NDArray[np.float64]
+    n_states: int = 0
+
+    @classmethod
+    def from_env(cls, env: Any) -> LQTruth:
+        from rl_envs.solvers import lq_best_stationary, lq_solve
+
+        base = env.unwrapped
+        sol = lq_solve(base.system, horizon=base.horizon)
+        theta, J_best = lq_best_stationary(base.system, horizon=base.horizon)
+        spread = 3 * max(base.system.x0_std, 1e-3)  # the states x0 visits, ±3 std
+        grid = base.system.x0_mean + np.linspace(-spread, spread, 61)
+        return cls(base.system, base.horizon, 1.0, sol.expected_return, theta, J_best,
+                   sol.gains, grid)  # fmt: skip
+
+    def judge(self, learned: LearnedControl) -> Judgement:
+        from rl_envs.solvers import lq_evaluate
+
+        x, u = np.asarray(learned.x, dtype=float), np.asarray(learned.u, dtype=float)
+        design = np.stack([x, np.ones_like(x)], axis=1)
+        theta = np.linalg.lstsq(design, u, rcond=None)[0]
+        J = lq_evaluate(self.system, theta, horizon=self.horizon)
+        u_star = self.riccati_gains[0, 0] * x + self.riccati_gains[0, 1]
+        metrics: dict[str, Any] = {
+            "policy_agreement": None,
+            "value_error_max": None,
+            "value_error_mean": None,
+            "policy_value_gap_max": float(self.return_optimal - J),
+            "normalized_score": float(self.return_optimal / J) if J < 0 else 0.0,
+            "return_greedy": float(J),
+            "return_optimal": self.return_optimal,
+            "return_best_stationary": self.return_best_stationary,
+            "theta1": float(theta[0]),
+            "theta2": float(theta[1]),
+            "theta1_best": float(self.theta_best[0]),
+            "theta2_best": float(self.theta_best[1]),
+            "control_error_max": float(np.abs(u - u_star).max()),
+            "affine_residual_max": float(np.abs(design @ theta - u).max()),
+        }
+        arrays = {"x": x, "u": u, "u_star": u_star, "theta": theta}
+        return Judgement(metrics=metrics, arrays=arrays)
+
+    def reached_optimum(self, judgement: Judgement) -> bool:
+        return judgement.metrics["normalized_score"] >= 0.99
+
+    def report(self, judgement: Judgement) -> str:
+        a, m = judgement.arrays, judgement.metrics
+        lines = [
+            f"control law u(x) = θ1 x + θ2: learned θ = ({m['theta1']:+.5f}, {m['theta2']:+.5f}),"
+            f" best stationary θ* = ({m['theta1_best']:+.5f}, {m['theta2_best']:+.5f})",
+            f"exact J(θ) = {m['return_greedy']:.4f}   J* = {m['return_optimal']:.4f} (Riccati)"
+            f"   best stationary {m['return_best_stationary']:.4f}",
+            f"{'x':>8} {'u(x)':>9} {'u*(x)':>9}",
+        ]
+        for i in range(0, a["x"].size, 10):
+            lines.append(f"{a['x'][i]:8.2f} {a['u'][i]:9.4f} {a['u_star'][i]:9.4f}")
+        return "\n".join(lines)

@@ -88,3 +88,33 @@ def test_cli(tmp_path, capsys):
     assert main(["lq", "--method", "cma", "--iterations", "5", "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["CMA-ES (cma package)"]["J_star"] == pytest.approx(-51.50257, abs=1e-5)
+
+
+def test_ppo_through_compare_is_judged_exactly(tmp_path):
+    from baselines import REQUIRED_KEYS, compare
+    from baselines.truth import LearnedControl, LQTruth
+
+    out = tmp_path / "run"
+    result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", timesteps=2000, out=out)
+    d = json.loads((out / "result.json").read_text())
+    for key in REQUIRED_KEYS:
+        assert key in d, key
+    assert d["policy_agreement"] is None  # no discrete policy to agree with
+    assert sorted(p.name for p in out.iterdir()) == [
+        "control.png", "curve.png", "model.zip", "progress.csv", "report.txt", "result.json",
+    ]  # fmt: skip
+    m = result.metrics
+    assert m["affine_residual_max"] < 1e-5  # the shipped actor is linear: u(x) is affine
+    # the judged return is the exact return of the read-off law
+    theta = np.array([m["theta1"], m["theta2"]])
+    assert m["return_greedy"] == pytest.approx(lq_evaluate(SYSTEM, theta, horizon=50))
+    # the truth itself: the optimal law scores 1, u = 0 scores almost 0
+    import gymnasium as gym
+
+    truth = LQTruth.from_env(gym.make("RLBasics/LinearQuadratic-v0"))
+    x = truth.grid
+    best = truth.judge(LearnedControl(x, truth.theta_best[0] * x + truth.theta_best[1]))
+    assert best.metrics["normalized_score"] == pytest.approx(
+        truth.return_optimal / truth.return_best_stationary
+    )
+    assert truth.judge(LearnedControl(x, 0 * x)).metrics["normalized_score"] < 1e-4

@@ -75,3 +75,19 @@ RLBasics/KArmedBandit-v0:
   n_epochs: 10
   gae_lambda: 1.0
   ent_coef: 0.0
+
+# Deck 001's LQ system: the actor is linear (pi=[]), so its mean action *is* a control law
+# u = θ1 x + θ2 and is judged exactly; the critic needs a hidden layer for the quadratic V.
+RLBasics/LinearQuadratic-v0:
+  n_timesteps: !!float 100000
+  policy: 'MlpPolicy'
+  gamma: 1.0
+  n_envs: 8
+  policy_kwargs: "dict(net_arch=dict(pi=[], vf=[64, 64]), log_std_init=-1.0)"
+  learning_rate: lin_0.03
+  n_steps: 250
+  batch_size: 500
+  n_epochs: 10
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2

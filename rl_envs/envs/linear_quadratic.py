@@ -121,6 +121,8 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 10}
     source: ClassVar[str] = "TUM lecture 11 (deck 001), section 3: the scalar LQ system"
+    #: A finite-horizon task: returns are undiscounted sums over ``horizon`` steps.
+    gamma: ClassVar[float] = 1.0
 
     def __init__(
         self,

@@ -118,3 +118,9 @@ def test_ppo_through_compare_is_judged_exactly(tmp_path):
         truth.return_optimal / truth.return_best_stationary
     )
     assert truth.judge(LearnedControl(x, 0 * x)).metrics["normalized_score"] < 1e-4
+
+
+def test_cli_ppo_goes_through_compare(capsys):
+    assert main(["lq", "--method", "ppo", "--iterations", "2000", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "J*/J, exact" in out and "control law u(x)" in out

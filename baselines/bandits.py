@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.envs.base import check_range
+
 #: Methods ``run_testbed`` knows, and their parameters (defaults in ``_METHOD_DEFAULTS``).
 METHODS = ("epsilon-greedy", "ucb", "softmax", "gradient")
 _METHOD_DEFAULTS: dict[str, dict[str, Any]] = {
@@ -93,15 +95,6 @@ class TestbedResult:
         return float(x.mean()), se
 
 
-def _check(name: str, value: Any, low: float, high: float, *, open_low: bool = False) -> float:
-    value = float(value)
-    ok = (low < value if open_low else low <= value) and value <= high
-    if not ok:
-        bracket = "(" if open_low else "["
-        raise ValueError(f"{name} must be in {bracket}{low}, {high}], got {value}")
-    return value
-
-
 def _params(method: str, kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     if method not in METHODS:
         raise ValueError(f"method must be one of {list(METHODS)}, got {method!r}")
@@ -114,15 +107,15 @@ def _params(method: str, kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[s
     if int(env["k"]) != env["k"] or env["k"] < 2:
         raise ValueError(f"k must be an integer >= 2, got {env['k']!r}")
     for name in ("q_std", "reward_std", "walk_std"):
-        _check(name, env[name], 0.0, np.inf)
+        check_range(name, env[name], 0.0, np.inf)
     if "epsilon" in p:
-        p["epsilon"] = _check("epsilon", p["epsilon"], 0.0, 1.0)
+        p["epsilon"] = check_range("epsilon", p["epsilon"], 0.0, 1.0)
     if "c" in p:
-        p["c"] = _check("c", p["c"], 0.0, np.inf)
+        p["c"] = check_range("c", p["c"], 0.0, np.inf)
     if "tau" in p and not float(p["tau"]) > 0:
         raise ValueError(f"tau must be > 0, got {p['tau']}")
     if p.get("alpha") is not None:
-        p["alpha"] = _check("alpha", p["alpha"], 0.0, 1.0, open_low=True)
+        p["alpha"] = check_range("alpha", p["alpha"], 0.0, 1.0, open_low=True)
     return p, env
 
 

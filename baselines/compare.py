@@ -32,6 +32,8 @@ from baselines.truth import (
     TabularTruth,
     Truth,
     aggregate,
+    first_optimal,
+    optimal_since,
 )
 from rl_envs.envs.bandit import KArmedBanditEnv
 from rl_envs.envs.linear_quadratic import LinearQuadraticEnv
@@ -350,8 +352,17 @@ class _Run:
 
 
 def _train_one(
-    run: _Run, truth: Truth, *, seed: int, log_dir: Path | None, bar: Any = None, **env_kwargs: Any
+    run: _Run,
+    truth: Truth,
+    *,
+    seed: int,
+    log_dir: Path | None,
+    bar: Any = None,
+    online: bool = False,
+    **env_kwargs: Any,
 ) -> tuple[Any, Any, Any]:
+    """Train one agent with the truth callback (and, if ``online``, the callback that
+    records every step's reward; None otherwise)."""
     from baselines.sb3 import (
         GroundTruthCallback,
         OnlineCallback,
@@ -372,12 +383,12 @@ def _train_one(
         env_kwargs=env_kwargs or None,
     )
     truth_cb = GroundTruthCallback(truth, eval_freq=run.eval_freq, value_scale=scale)
-    online = OnlineCallback(value_scale=scale)
-    callbacks = [truth_cb, online]
+    online_cb = OnlineCallback(value_scale=scale) if online else None
+    callbacks = [truth_cb] if online_cb is None else [truth_cb, online_cb]
     if run.progress_bar:
         callbacks.append(ProgressCallback(run.budget, truth_cb, bar=bar))
     agent.learn(total_timesteps=run.budget, callback=callbacks)
-    return agent, truth_cb, online
+    return agent, truth_cb, online_cb
 
 
 def _train_single(run: _Run, truth: Truth) -> tuple[Comparison, Any, Truth]:
@@ -429,6 +440,7 @@ def _train_bandit(run: _Run, env: KArmedBanditEnv, tasks: int) -> tuple[Comparis
             seed=int(np.random.SeedSequence([run.seed, i, 1]).generate_state(1)[0]),
             log_dir=log_dir,
             bar=bar,
+            online=True,
             q_star=q.tolist(),
         )
         if log_dir is not None:
@@ -471,10 +483,7 @@ def _train_bandit(run: _Run, env: KArmedBanditEnv, tasks: int) -> tuple[Comparis
         arrays[f"{name}_reward"] = r.average_reward
         arrays[f"{name}_optimal"] = r.optimal_action
     curve = _mean_curve(histories)
-    first = next((row["timesteps"] for row in curve if row["optimal"] == 1.0), None)
-    since = None
-    for row in curve:
-        since = (row["timesteps"] if since is None else since) if row["optimal"] == 1.0 else None
+    steps, every_task = [r["timesteps"] for r in curve], [r["optimal"] == 1.0 for r in curve]
     judgement = Judgement(metrics=metrics, arrays=arrays)
     result = Comparison(
         env_id=run.env_id,
@@ -484,8 +493,8 @@ def _train_bandit(run: _Run, env: KArmedBanditEnv, tasks: int) -> tuple[Comparis
         hyperparams=run.entry,
         metrics=metrics,
         curve=curve,
-        steps_to_optimal=since,
-        first_optimal=first,
+        steps_to_optimal=optimal_since(steps, every_task),
+        first_optimal=first_optimal(steps, every_task),
         timesteps_trained=int(agent.num_timesteps),
         wall_seconds=time.perf_counter() - start,
         report=_bandit_report(metrics) + "\n\n" + "\n\n".join(reports),

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.envs.base import check_range
 from rl_envs.envs.linear_quadratic import LQSystem
 from rl_envs.solvers.lq import lq_best_stationary, lq_evaluate, lq_solve
 
@@ -104,13 +105,6 @@ def _truth(system: LQSystem, horizon: int) -> tuple[float, NDArray[np.float64], 
     return J_star, theta_best, J_best
 
 
-def _check(name: str, value: float, low: float, high: float, open_low: bool = True) -> float:
-    value = float(value)
-    if not ((low < value if open_low else low <= value) and value <= high):
-        raise ValueError(f"{name} must be in {'(' if open_low else '['}{low}, {high}], got {value}")
-    return value
-
-
 def _positive_int(name: str, value: int) -> int:
     if isinstance(value, bool) or int(value) != value or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
@@ -178,8 +172,8 @@ def reinforce(
     """
     system = system or LQSystem()
     n = _positive_int("n_trajectories", n_trajectories)
-    alpha = _check("alpha", alpha, 0.0, math.inf)
-    std = _check("policy_std", policy_std, 0.0, math.inf)
+    alpha = check_range("alpha", alpha, 0.0, math.inf, open_low=True)
+    std = check_range("policy_std", policy_std, 0.0, math.inf, open_low=True)
     rng = np.random.default_rng(seed)
     params = dict(alpha=alpha, n_trajectories=n, policy_std=std, reward_to_go=reward_to_go,
                   baseline=baseline, normalize=normalize, seed=seed)  # fmt: skip
@@ -233,8 +227,8 @@ def simple_es(
     n = _positive_int("population", population)
     if mirrored and n % 2:
         raise ValueError(f"population must be even when mirrored, got {n}")
-    alpha = _check("alpha", alpha, 0.0, math.inf)
-    sigma = _check("sigma", sigma, 0.0, math.inf)
+    alpha = check_range("alpha", alpha, 0.0, math.inf, open_low=True)
+    sigma = check_range("sigma", sigma, 0.0, math.inf, open_low=True)
     rng = np.random.default_rng(seed)
     params = dict(alpha=alpha, population=n, sigma=sigma, mirrored=mirrored,
                   fitness_shaping=fitness_shaping, seed=seed)  # fmt: skip
@@ -272,7 +266,7 @@ def cma_es(
 
     system = system or LQSystem()
     n = _positive_int("population", population)
-    sigma0 = _check("sigma0", sigma0, 0.0, math.inf)
+    sigma0 = check_range("sigma0", sigma0, 0.0, math.inf, open_low=True)
     rng = np.random.default_rng(seed)
     es = cma.CMAEvolutionStrategy(
         list(np.asarray(theta0, dtype=float)),

@@ -25,7 +25,15 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import HumanOutputFormat, Logger, configure
 
-from baselines.truth import Judgement, Learned, LearnedControl, LQTruth, Truth
+from baselines.truth import (
+    Judgement,
+    Learned,
+    LearnedControl,
+    LQTruth,
+    Truth,
+    first_optimal,
+    optimal_since,
+)
 
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
@@ -259,14 +267,14 @@ class GroundTruthCallback(BaseCallback):
 
     @property
     def first_optimal(self) -> int | None:
-        return next((row["timesteps"] for row in self.history if row["optimal"]), None)
+        return first_optimal(*self._flags())
 
     @property
     def steps_to_optimal(self) -> int | None:
-        since = None
-        for row in self.history:
-            since = (row["timesteps"] if since is None else since) if row["optimal"] else None
-        return since
+        return optimal_since(*self._flags())
+
+    def _flags(self) -> tuple[list[int], list[bool]]:
+        return [r["timesteps"] for r in self.history], [r["optimal"] for r in self.history]
 
     def _on_training_start(self) -> None:
         self.evaluate()

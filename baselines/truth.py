@@ -32,6 +32,20 @@ from rl_envs.solvers import (
 from rl_envs.text import format_grid, policy_symbols, symbol_grid
 
 
+def first_optimal(steps: list[int], optimal: list[bool]) -> int | None:
+    """The first evaluated step at which the learner was optimal (None: never)."""
+    return next((t for t, ok in zip(steps, optimal, strict=True) if ok), None)
+
+
+def optimal_since(steps: list[int], optimal: list[bool]) -> int | None:
+    """The first evaluated step from which every later evaluation, the last included, was
+    optimal (None if the last was not)."""
+    since = None
+    for t, ok in zip(steps, optimal, strict=True):
+        since = (t if since is None else since) if ok else None
+    return since
+
+
 @dataclass(frozen=True)
 class Learned:
     """What a learner exposes about one tabular env, every array indexed by state.

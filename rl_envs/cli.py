@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -106,14 +107,21 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_compare(args: argparse.Namespace) -> int:
+@contextlib.contextmanager
+def _needs_baselines(command: str) -> Iterator[None]:
+    """Imports inside the block come from the ``baselines`` extra: say how to get it."""
     try:
-        from baselines import ALGOS, compare
+        yield
     except ImportError as exc:
         raise SystemExit(
-            f"rlbasics compare needs the baselines extra ({exc.name} is missing): "
+            f"rlbasics {command} needs the baselines extra ({exc.name} is missing): "
             "pip install -c constraints.txt -e '.[baselines]'"
         ) from None
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    with _needs_baselines("compare"):
+        from baselines import ALGOS, compare
     if args.algo not in ALGOS:
         raise SystemExit(f"rlbasics: unknown algo {args.algo!r}; known: {', '.join(ALGOS)}")
     try:
@@ -146,17 +154,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_bandit(args: argparse.Namespace) -> int:
-    try:
+    with _needs_baselines("bandit"):
+        from tqdm import tqdm
+
         from baselines import plots
         from baselines.bandits import figure_table, reproduce_figure
-    except ImportError as exc:
-        raise SystemExit(
-            f"rlbasics bandit needs the baselines extra ({exc.name} is missing): "
-            "pip install -c constraints.txt -e '.[baselines]'"
-        ) from None
-    from tqdm import tqdm
-
-    from baselines.compare import atomic_write, check_writable
+        from baselines.compare import atomic_write, check_writable
 
     if args.runs < 1 or args.steps < 1:
         raise SystemExit(
@@ -224,15 +227,10 @@ def cmd_bandit(args: argparse.Namespace) -> int:
 
 
 def cmd_lq(args: argparse.Namespace) -> int:
-    try:
+    with _needs_baselines("lq"):
         from baselines import plots
         from baselines.compare import atomic_write, check_writable
         from baselines.lq import run_variants
-    except ImportError as exc:
-        raise SystemExit(
-            f"rlbasics lq needs the baselines extra ({exc.name} is missing): "
-            "pip install -c constraints.txt -e '.[baselines]'"
-        ) from None
     if args.method == "ppo":
         args.env_id, args.algo, args.hyperparams, args.eval_freq, args.tasks = (
             "RLBasics/LinearQuadratic-v0", "ppo", None, None, None

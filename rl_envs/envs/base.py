@@ -166,9 +166,12 @@ def check_reward(name: str, value: float) -> float:
     return value
 
 
-def check_range(name: str, value: float, low: float, high: float) -> float:
-    """Validate a probability-like constructor argument, naming it in the error."""
+def check_range(
+    name: str, value: float, low: float, high: float, *, open_low: bool = False
+) -> float:
+    """Validate a finite number in [low, high] (``open_low``: in (low, high]), naming it
+    in the error."""
     value = check_reward(name, value)
-    if not low <= value <= high:
-        raise ValueError(f"{name} must be in [{low}, {high}], got {value}")
+    if not ((low < value) if open_low else (low <= value)) or not value <= high:
+        raise ValueError(f"{name} must be in {'(' if open_low else '['}{low}, {high}], got {value}")
     return value

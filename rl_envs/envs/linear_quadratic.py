@@ -12,7 +12,7 @@ from gymnasium import spaces
 from gymnasium.error import InvalidAction
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.envs.base import check_render_mode
+from rl_envs.envs.base import check_render_mode, check_reward
 
 
 @dataclass(frozen=True)
@@ -37,12 +37,7 @@ class LQSystem:
 
     def __post_init__(self) -> None:
         for name in ("a", "b", "c", "sigma", "state_cost", "action_cost", "x0_mean", "x0_std"):
-            value = getattr(self, name)
-            if not isinstance(value, int | float | np.floating | np.integer) or not math.isfinite(
-                value
-            ):
-                raise ValueError(f"{name} must be a finite number, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            object.__setattr__(self, name, check_reward(name, getattr(self, name)))
         for name in ("sigma", "state_cost", "x0_std"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")

@@ -13,6 +13,7 @@ _ENVS: dict[str, tuple[str, int | None]] = {
     f"{NAMESPACE}/RobotRoom-v0": ("rl_envs.envs.robot_room:RobotRoomEnv", 100),
     f"{NAMESPACE}/CliffRoom-v0": ("rl_envs.envs.cliff_room:CliffRoomEnv", 200),
     f"{NAMESPACE}/RecyclingRobot-v0": ("rl_envs.envs.recycling_robot:RecyclingRobotEnv", 100),
+    f"{NAMESPACE}/ThreeStateMDP-v0": ("rl_envs.envs.three_state_mdp:ThreeStateMDPEnv", 200),
     # the bandit truncates itself after its `steps` kwarg (1000 pulls by default)
     f"{NAMESPACE}/KArmedBandit-v0": ("rl_envs.envs.bandit:KArmedBanditEnv", None),
     # truncates itself after its `horizon` kwarg (50 steps), which the exact solution uses

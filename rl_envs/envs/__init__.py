@@ -8,6 +8,11 @@ from rl_envs.envs.gridworld import GridWorldEnv, gridworld_model
 from rl_envs.envs.linear_quadratic import LinearQuadraticEnv, LQSystem
 from rl_envs.envs.recycling_robot import RecyclingRobotEnv, recycling_robot_model
 from rl_envs.envs.robot_room import RobotRoomEnv, robot_room_model
+from rl_envs.envs.three_state_mdp import (
+    ThreeStateMDPEnv,
+    markov_chain_model,
+    three_state_mdp_model,
+)
 
 __all__ = [
     "CliffRoomEnv",
@@ -19,8 +24,11 @@ __all__ = [
     "RecyclingRobotEnv",
     "RobotRoomEnv",
     "TabularEnv",
+    "ThreeStateMDPEnv",
     "cliff_room_model",
     "gridworld_model",
+    "markov_chain_model",
     "recycling_robot_model",
     "robot_room_model",
+    "three_state_mdp_model",
 ]

@@ -1,6 +1,7 @@
 """Exact solvers: the ground truth every learner in this project is judged against."""
 
 from rl_envs.solvers.lq import LQSolution, lq_best_stationary, lq_evaluate, lq_solve
+from rl_envs.solvers.markov import Absorption, absorbing_chain
 from rl_envs.solvers.tabular import (
     TIE_ATOL,
     ConvergenceError,
@@ -19,10 +20,12 @@ from rl_envs.solvers.tabular import (
 
 __all__ = [
     "TIE_ATOL",
+    "Absorption",
     "ConvergenceError",
     "ImproperPolicyError",
     "LQSolution",
     "Solution",
+    "absorbing_chain",
     "action_values",
     "greedy_policy",
     "improper_states",

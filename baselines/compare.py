@@ -25,6 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
+from baselines.tabular import LEARNERS, TabularResult, learner_params
 from baselines.truth import (
     BanditTaskTruth,
     Judgement,
@@ -51,8 +52,10 @@ REQUIRED_KEYS = (
     "normalized_score",
     "wall_seconds",
 )
-#: Learners ``compare`` knows, by name.
-ALGOS = ("dqn", "ppo", "a2c")
+#: Stable-Baselines3 learners ``compare`` trains.
+SB3_NAMES = ("dqn", "ppo", "a2c")
+#: Learners ``compare`` knows, by name: SB3's, then the lectures' tabular learners.
+ALGOS = SB3_NAMES + tuple(LEARNERS)
 
 
 @dataclass
@@ -110,6 +113,8 @@ class Comparison:
             return self._bandit_summary()
         if "theta1" in m:
             return self._control_summary()
+        if m["policy_agreement"] is None:
+            return self._prediction_summary()
         lines = [
             f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
             f"{self.wall_seconds:.1f} s",
@@ -142,6 +147,22 @@ class Comparison:
             first = "never" if self.first_optimal is None else f"at step {self.first_optimal}"
             lines.append(f"not optimal at the end (first optimal: {first})")
         return "\n".join(lines)
+
+    def _prediction_summary(self) -> str:
+        m = self.metrics
+        within = "never" if self.first_optimal is None else f"first at step {self.first_optimal}"
+        if self.steps_to_optimal is not None:
+            within += f", from step {self.steps_to_optimal} to the end"
+        return "\n".join(
+            [
+                f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
+                f"{self.wall_seconds:.1f} s",
+                f"|V̂ − v_π| max/mean    {m['value_error_max']:.4g} / {m['value_error_mean']:.4g}"
+                f"   (signed mean {m['value_error_signed_mean']:+.4g}; v_π exact)",
+                f"relative error        {m['value_error_relative']:.4g}   (max error / max |v_π|)",
+                f"within 1%             {within}",
+            ]
+        )
 
     def _control_summary(self) -> str:
         m = self.metrics
@@ -241,7 +262,13 @@ def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
 def _save(result: Comparison, agent: Any, truth: Truth, out: Path) -> None:
     from baselines import plots
 
-    if not isinstance(truth, BanditTaskTruth):  # a bandit's are saved per task, as trained
+    if isinstance(agent, TabularResult):
+        arrays = {k: getattr(agent, k) for k in ("Q", "V", "policy", "visits")}
+        atomic_write(
+            out / "model.npz",
+            lambda p: np.savez(p, **{k: v for k, v in arrays.items() if v is not None}),
+        )
+    elif not isinstance(truth, BanditTaskTruth):  # a bandit's are saved per task, as trained
         atomic_write(out / "model.zip", lambda p: agent.save(p))
     atomic_write(out / "report.txt", lambda p: p.write_text(result.report + "\n"))
     if isinstance(truth, TabularTruth):
@@ -299,7 +326,7 @@ def compare(
         importlib.import_module(module)
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}")
-    from baselines.sb3 import load_hyperparams
+    from baselines.config import load_hyperparams
 
     if isinstance(hyperparams, dict):
         entry = {**load_hyperparams(algo, env_id), **hyperparams}
@@ -325,14 +352,17 @@ def compare(
         # result.json is written last and marks a finished run: never leave a stale one
         (out / "result.json").unlink(missing_ok=True)
     run = _Run(env_id, algo, budget, seed, entry, eval_freq, progress_bar, verbose, out)
-    if bandit:
+    if algo in LEARNERS:
+        result, agent, truth = _train_tabular(run, truth_for(env))
+    elif bandit:
         result, agent, truth = _train_bandit(run, env.unwrapped, int(tasks))
     else:
         result, agent, truth = _train_single(run, truth_for(env))
     env.close()
     if out is not None:
         _save(result, agent, truth, out)
-    agent.get_env().close()
+    if not isinstance(agent, TabularResult):
+        agent.get_env().close()
     return result
 
 
@@ -406,6 +436,78 @@ def _train_single(run: _Run, truth: Truth) -> tuple[Comparison, Any, Truth]:
         steps_to_optimal=truth_cb.steps_to_optimal,
         first_optimal=truth_cb.first_optimal,
         timesteps_trained=int(agent.num_timesteps),
+        wall_seconds=time.perf_counter() - start,
+        report=truth.report(judgement),
+        judgement=judgement,
+    )
+    return result, agent, truth
+
+
+def _train_tabular(run: _Run, truth: Truth) -> tuple[Comparison, TabularResult, Truth]:
+    """One of the lectures' tabular learners, judged exactly every ``eval_freq`` steps."""
+    if not isinstance(truth, TabularTruth):
+        raise ValueError(
+            f"{run.algo} is a tabular learner; {run.env_id} has no tabular model "
+            "(use dqn or ppo there)"
+        )
+    allowed = learner_params(run.algo)
+    kwargs = {k: v for k, v in run.entry.items() if k != "n_timesteps"}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise ValueError(
+            f"{run.algo} has no hyperparameter(s) {unknown}; it takes {sorted(allowed)} "
+            "and n_timesteps"
+        )
+    start = time.perf_counter()
+    history: list[dict[str, Any]] = []
+    last: list[Judgement] = []
+    bar = None
+    if run.progress_bar:
+        from baselines.sb3 import progress_bar
+
+        bar = progress_bar(run.budget, desc=run.algo)
+
+    def evaluate(step: int, learned: Any) -> None:
+        judgement = truth.judge(learned)
+        row: dict[str, Any] = {"timesteps": step}
+        row.update({k: v for k, v in judgement.metrics.items() if isinstance(v, int | float)})
+        row["optimal"] = truth.reached_optimum(judgement)
+        if history and history[-1]["timesteps"] == step:
+            history.pop()
+        history.append(row)
+        last[:] = [judgement]
+        if bar is not None:
+            bar.update(step - bar.n)
+
+    env = gym.make(run.env_id)
+    try:
+        agent = LEARNERS[run.algo](
+            env,
+            steps=run.budget,
+            rng=np.random.default_rng(run.seed),
+            gamma=truth.gamma,
+            callback=evaluate,
+            eval_freq=run.eval_freq,
+            **kwargs,
+        )
+    finally:
+        env.close()
+        if bar is not None:
+            bar.close()
+    judgement = last[0]
+    steps = [r["timesteps"] for r in history]
+    flags = [r["optimal"] for r in history]
+    result = Comparison(
+        env_id=run.env_id,
+        algo=run.algo,
+        timesteps=run.budget,
+        seed=run.seed,
+        hyperparams=run.entry,
+        metrics=judgement.metrics,
+        curve=history,
+        steps_to_optimal=optimal_since(steps, flags),
+        first_optimal=first_optimal(steps, flags),
+        timesteps_trained=agent.steps,
         wall_seconds=time.perf_counter() - start,
         report=truth.report(judgement),
         judgement=judgement,

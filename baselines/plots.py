@@ -40,12 +40,20 @@ def _heatmap(ax, truth: TabularTruth, values: np.ndarray, actions: np.ndarray, t
 def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None:
     """Exact V* with every optimal action, beside the learned values with the greedy action."""
     a = judgement.arrays
+    if "evaluates" in a:  # a prediction learner: v_π of the evaluated policy vs V̂
+        acts = a["evaluates"] > 0
+        panels = [("v_π (exact), π's actions", a["V_pi"], acts), ("learned V̂", a["V_hat"], acts)]
+        return _panels(truth, panels, path)
     greedy = a["greedy_mask"]
     panels = [("V* and all optimal actions (exact)", a["V_star"], truth.solution.optimal_actions)]
     if "V_hat" in a:
         panels.append(("learned V̂ and greedy action", a["V_hat"], greedy))
     if "V_pi" in a:
         panels.append(("exact V^π of the learned policy", a["V_pi"], greedy))
+    _panels(truth, panels, path)
+
+
+def _panels(truth: TabularTruth, panels: list, path: Path) -> None:
     rows, cols = truth.env.layout.shape
     fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 0.4 + 3.2 * rows / cols))
     for ax, (title, values, actions) in zip(np.atleast_1d(axes), panels, strict=True):
@@ -59,6 +67,27 @@ def curve_figure(result: Comparison, path: Path) -> None:
     """Exact normalised score and value error against training steps, optimum as a line."""
     steps = [row["timesteps"] for row in result.curve]
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
+    if "normalized_score" not in result.curve[0]:  # a prediction learner: no policy to score
+        top.semilogy(steps, [max(r["value_error_relative"], 1e-12) for r in result.curve])
+        top.axhline(0.01, color="k", lw=0.8, ls="--", label="1% of max |v_π|")
+        top.set_ylabel("max |V̂ − v_π| / max |v_π|")
+        top.legend(fontsize=8)
+    else:
+        _score_panel(top, steps, result)
+    top.set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
+    errors = ("value_error_max", "value_error_mean", "control_error_max")
+    for key in (k for k in errors if k in result.curve[0]):
+        values = [max(row[key], 1e-12) for row in result.curve]
+        bottom.semilogy(steps, values, label=key.replace("_", " "))
+    bottom.set_xlabel("environment steps")
+    bottom.set_ylabel("|V̂ − V|" if "value_error_max" in result.curve[0] else "|u − u*|")
+    bottom.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+def _score_panel(top, steps: list[int], result: Comparison) -> None:
     top.plot(steps, [row["normalized_score"] for row in result.curve], label="greedy policy")
     if "normalized_score_stochastic" in result.curve[0]:
         top.plot(
@@ -79,17 +108,6 @@ def curve_figure(result: Comparison, path: Path) -> None:
     top.set_ylabel("normalised score")
     top.set_ylim(bottom=max(-1.0, min(0.0, top.get_ylim()[0])))
     top.legend(fontsize=8)
-    top.set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
-    errors = ("value_error_max", "value_error_mean", "control_error_max")
-    for key in (k for k in errors if k in result.curve[0]):
-        values = [max(row[key], 1e-12) for row in result.curve]
-        bottom.semilogy(steps, values, label=key.replace("_", " "))
-    bottom.set_xlabel("environment steps")
-    bottom.set_ylabel("|V̂ − V|" if "value_error_max" in result.curve[0] else "|u − u*|")
-    bottom.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
 
 
 _PANEL_LABELS = {

@@ -12,19 +12,18 @@ import ast
 import importlib
 import sys
 from collections.abc import Callable
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-import yaml
 from stable_baselines3 import A2C, DQN, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import HumanOutputFormat, Logger, configure
 
+from baselines.config import _UNSUPPORTED, hyperparams_file, load_hyperparams  # noqa: F401
 from baselines.truth import (
     Judgement,
     Learned,
@@ -39,45 +38,6 @@ from baselines.truth import (
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
 #: rl-zoo3 keys that configure the run rather than the algorithm.
 _RUN_KEYS = {"n_timesteps", "policy", "n_envs", "env_wrapper"}
-#: rl-zoo3 keys this runner does not implement (rejected rather than silently ignored).
-_UNSUPPORTED = {"normalize", "frame_stack", "callback", "vec_env_wrapper", "env_kwargs"}
-
-
-# ---------------------------------------------------------------------------- hyperparameters
-def hyperparams_file(algo: str) -> Path:
-    """The shipped rl-zoo3 file for ``algo``."""
-    return Path(str(resources.files("baselines") / "hyperparams" / f"{algo}.yml"))
-
-
-def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:
-    """The rl-zoo3 entry for ``env_id`` in ``path`` (default: the shipped file for ``algo``).
-
-    An env without an entry gets SB3's defaults (``policy: MlpPolicy``, the env's γ is
-    still set by the caller), reported as ``{}``.
-    """
-    shipped = path is None
-    if shipped:
-        path = hyperparams_file(algo)
-        if not path.is_file():  # no shipped file for this algo: SB3's defaults
-            return {}
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"hyperparameter file {str(path)!r} does not exist")
-    try:
-        table = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML: {exc}") from None
-    if not isinstance(table, dict):
-        raise ValueError(f"{path}: expected a mapping of env ids to hyperparameters")
-    if not shipped and env_id not in table:
-        raise ValueError(f"{path} has no entry for {env_id!r}; it has {sorted(table)}")
-    entry = table.get(env_id, {})
-    if not isinstance(entry, dict):
-        raise ValueError(f"{path}: the entry for {env_id!r} must be a mapping")
-    unsupported = sorted(_UNSUPPORTED & set(entry))
-    if unsupported:
-        raise ValueError(f"{path}: {env_id}: keys {unsupported} are not supported here")
-    return dict(entry)
 
 
 def _wrappers(spec: Any) -> list[tuple[type, dict[str, Any]]]:

@@ -55,11 +55,15 @@ class Learned:
         V: ``(S,)`` learned state values (a critic, TD prediction), or None.
         probs: ``(S, A)`` the learner's own action distribution (PPO), or None; when None
             the learner's policy is greedy in ``Q``.
+        evaluates: ``(S, A)`` for a prediction learner (TD(0), Monte Carlo prediction):
+            the fixed policy whose values ``V`` estimates; ``V`` is then judged against
+            ``v_π`` of that policy, and there is no learned policy to judge.
     """
 
     Q: NDArray[np.float64] | None = None
     V: NDArray[np.float64] | None = None
     probs: NDArray[np.float64] | None = None
+    evaluates: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -154,6 +158,8 @@ class TabularTruth:
         return (J - self.return_uniform) / span
 
     def judge(self, learned: Learned) -> Judgement:
+        if learned.evaluates is not None:
+            return self._judge_prediction(learned)
         m, sol = self.model, self.solution
         live = ~m.terminal
         mask = m.action_mask
@@ -226,15 +232,52 @@ class TabularTruth:
             arrays.update(V_hat=V_hat)
         return Judgement(metrics=metrics, arrays=arrays)
 
+    def _judge_prediction(self, learned: Learned) -> Judgement:
+        """A prediction learner's ``V`` against the exact ``v_π`` of the policy it evaluates.
+
+        ``policy_agreement``, ``normalized_score`` and ``policy_value_gap_max`` are None
+        (nothing is controlled); ``value_error_relative`` is the largest error over the
+        largest ``|v_π|``.
+        """
+        m = self.model
+        live = ~m.terminal
+        V_pi, improper = _evaluate(m, learned.evaluates, self.gamma, self.horizon, executed=True)
+        V_hat = np.asarray(learned.V, dtype=float)
+        err = (V_hat - V_pi)[live]
+        scale = max(float(np.abs(V_pi[live]).max()), 1e-12)
+        metrics: dict[str, Any] = {
+            "policy_agreement": None,
+            "policy_value_gap_max": None,
+            "normalized_score": None,
+            "value_error_max": float(np.abs(err).max()),
+            "value_error_mean": float(np.abs(err).mean()),
+            "value_error_signed_mean": float(err.mean()),
+            "value_error_relative": float(np.abs(err).max()) / scale,
+            "return_evaluated": float(m.initial @ V_pi),
+            "improper_states": improper,
+        }
+        arrays = {"V_pi": V_pi, "V_hat": V_hat, "evaluates": np.asarray(learned.evaluates)}
+        return Judgement(metrics=metrics, arrays=arrays)
+
     def reached_optimum(self, judgement: Judgement) -> bool:
-        """Greedy policy optimal in every state and within 1% of the optimal return."""
+        """Greedy policy optimal in every state and within 1% of the optimal return; for a
+        prediction learner, every value within 1% of the largest ``|v_π|``."""
         m = judgement.metrics
+        if m["policy_agreement"] is None:
+            return m["value_error_relative"] <= 0.01
         return m["policy_agreement"] == 1.0 and m["normalized_score"] >= 0.99
 
     # ------------------------------------------------------------------ text
     def report(self, judgement: Judgement) -> str:
         """Text grids: exact vs learned values, then all optimal vs the learned greedy actions."""
         env, a = self.env, judgement.arrays
+        if "evaluates" in a:
+            return _side_by_side(
+                [
+                    ("v_π (exact)", format_grid(env.to_grid(a["V_pi"]))),
+                    ("V̂ (learned)", format_grid(env.to_grid(a["V_hat"]))),
+                ]
+            )
         values = [("V* (exact)", format_grid(env.to_grid(a["V_star"])))]
         if "V_hat" in a:
             values.append(("V̂ (learned)", format_grid(env.to_grid(a["V_hat"]))))

@@ -314,7 +314,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("compare", help="train a learner and judge it against the exact truth")
     p.add_argument("env_id", help="e.g. RLBasics/GridWorld-v0")
-    p.add_argument("--algo", default="dqn", help="dqn (default), ppo or a2c")
+    p.add_argument(
+        "--algo",
+        default="dqn",
+        help="dqn (default), ppo, a2c (Stable-Baselines3) or a tabular learner: mc, "
+        "mc-every-visit, mc-es, mc-control, td0, n-step-td, sarsa, q-learning, q-learning-f",
+    )
     p.add_argument(
         "--timesteps",
         type=int,

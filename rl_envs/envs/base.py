@@ -33,6 +33,9 @@ class TabularEnv(gym.Env[int, int]):
     available in the new state (a fresh array, as in Taxi).
     An action outside ``Discrete(A)`` raises :class:`gymnasium.error.InvalidAction`.
     An available-action mask is advice: an action outside it does what ``model.P`` says.
+    ``reset(options={"state": s})`` starts in the non-terminal state ``s`` instead of
+    sampling ``model.initial`` (the exploring starts of Monte Carlo ES; ``info["prob"]``
+    is then 1).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
@@ -96,6 +99,10 @@ class TabularEnv(gym.Env[int, int]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
         super().reset(seed=seed)
+        start = None if options is None else options.get("state")
+        if start is not None:  # exploring starts (Monte Carlo ES) begin anywhere
+            self.s = check_state(start, self.model)
+            return self.s, self._info(1.0)
         i = int(np.searchsorted(self._init_cdf, self.np_random.random(), side="right"))
         self.s = int(self._init_states[i])
         return self.s, self._info(float(self.model.initial[self.s]))
@@ -153,6 +160,21 @@ def check_action(action: Any, n: int) -> int:
     if not 0 <= a < n:
         raise InvalidAction(f"action must be in 0..{n - 1}, got {a}")
     return a
+
+
+def check_state(state: Any, model: TabularModel) -> int:
+    """``state`` as a non-terminal state index of ``model``, or a ValueError naming it."""
+    try:
+        s = operator.index(state)
+    except TypeError:
+        raise ValueError(f"options['state'] must be an integer state, got {state!r}") from None
+    if not 0 <= s < model.n_states or model.terminal[s]:
+        live = model.n_states - int(model.terminal.sum())
+        raise ValueError(
+            f"options['state'] must be a non-terminal state in 0..{model.n_states - 1} "
+            f"({live} non-terminal), got {state!r}"
+        )
+    return int(s)
 
 
 def check_reward(name: str, value: float) -> float:

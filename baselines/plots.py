@@ -18,6 +18,7 @@ from rl_envs.envs.linear_quadratic import LQSystem
 
 if TYPE_CHECKING:
     from baselines.compare import Comparison
+    from baselines.geron import ErrorCurves
 
 
 def _heatmap(ax, truth: TabularTruth, values: np.ndarray, actions: np.ndarray, title: str):
@@ -230,6 +231,26 @@ def control_figure(result: Comparison, path: Path) -> None:
     ax.set_ylabel("u(x)")
     ax.legend(fontsize=8)
     ax.set_title(f"{result.env_id}  {result.algo}  J*/J = {m['normalized_score']:.4f}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+def error_curves_figure(data: ErrorCurves, path: Path) -> None:
+    """Géron's Figure 18-9 as exact errors: Q-value iteration against sweeps (left), the
+    model-free learners against environment steps (right); the exact q* is the zero line."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
+    left.plot(data.sweeps.x, data.sweeps.error, marker=".", label=data.sweeps.label)
+    left.set_xlabel("sweeps over the model")
+    for curve in data.learners:
+        right.plot(curve.x, curve.error, label=curve.label)
+    right.set_xlabel("environment steps")
+    for ax in (left, right):
+        ax.axhline(0.0, color="k", lw=0.8, ls="--", label="exact q* (value iteration)")
+        ax.set_ylabel("max |Q̂ − q*|")
+        ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{data.env_id}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)

@@ -226,6 +226,56 @@ def cmd_bandit(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_figure(args: argparse.Namespace) -> int:
+    with _needs_baselines("figure"):
+        from baselines import plots
+        from baselines.compare import atomic_write, check_writable
+        from baselines.geron import error_curves
+    if args.steps < 1 or args.sweeps < 1:
+        raise SystemExit(
+            f"rlbasics: --steps and --sweeps must be >= 1, got {args.steps}, {args.sweeps}"
+        )
+    try:
+        out = check_writable(Path(args.out))
+        data = error_curves(
+            args.env,
+            sweeps=args.sweeps,
+            steps=args.steps,
+            seed=args.seed,
+            dqn=not args.no_dqn,
+            dqn_steps=args.dqn_steps,
+        )
+    except (ValueError, TypeError, OSError) as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    stem = f"figure-{args.figure}"
+    atomic_write(out / f"{stem}.png", lambda p: plots.error_curves_figure(data, p))
+    curves = [data.sweeps, *data.learners]
+    table = {
+        "env_id": data.env_id,
+        "gamma": data.gamma,
+        "Q_star": [[None if not np.isfinite(q) else q for q in row] for row in data.Q_star],
+        "curves": [
+            {"label": c.label, "x": c.x, "error": c.error, "params": _plain(c.params)}
+            for c in curves
+        ],
+    }
+    text = json.dumps(table, indent=2)
+    atomic_write(out / f"{stem}.json", lambda p: p.write_text(text + "\n"))
+    print(f"{data.env_id}  γ = {data.gamma}: max |Q̂ − q*| (exact q*)")
+    for c in curves:
+        unit = "sweeps" if c is data.sweeps else "steps"
+        print(f"  {c.label:40s} {c.error[-1]:10.4g} after {c.x[-1]} {unit}")
+    print(f"wrote {out}/: {stem}.png, {stem}.json")
+    return 0
+
+
+def _plain(params: dict) -> dict:
+    return {
+        k: v if isinstance(v, str | int | float | bool | None) else str(v)
+        for k, v in params.items()
+    }
+
+
 def cmd_lq(args: argparse.Namespace) -> int:
     with _needs_baselines("lq"):
         from baselines import plots
@@ -360,6 +410,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=".", help="directory for figure-N.png and figure-N.json")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_bandit)
+
+    p = sub.add_parser(
+        "figure",
+        help="Géron's Figure 18-9: exact error of Q-value iteration, Q-learning and DQN",
+    )
+    p.add_argument("figure", choices=("18-9",))
+    p.add_argument("--env", default="RLBasics/ThreeStateMDP-v0", help="any tabular RLBasics env")
+    p.add_argument("--sweeps", type=int, default=50, help="Q-value iteration sweeps (Géron: 50)")
+    p.add_argument("--steps", type=int, default=10_000, help="Q-learning steps (Géron: 10,000)")
+    p.add_argument("--dqn-steps", type=int, default=None, help="DQN budget (default: shipped)")
+    p.add_argument("--no-dqn", action="store_true", help="leave DQN out (no SB3 needed)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default=".", help="directory for figure-18-9.png and .json")
+    p.set_defaults(func=cmd_figure)
 
     p = sub.add_parser(
         "lq", help="deck 001's learners on the LQ system against the Riccati optimum"

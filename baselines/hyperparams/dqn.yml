@@ -84,3 +84,23 @@ RLBasics/KArmedBandit-v0:
   target_update_interval: 1
   exploration_fraction: 0.1
   exploration_final_eps: 0.05
+
+# Géron's MDP: a linear Q on the one-hot state is a table. Rewards reach ±50 (q* up to 50):
+# trained on rewards x 0.02 (Q̂ divided back before judging); unscaled, Q̂ overestimates by 70.
+RLBasics/ThreeStateMDP-v0:
+  n_timesteps: !!float 10000
+  policy: 'MlpPolicy'
+  gamma: 0.9
+  env_wrapper:
+    - baselines.wrappers.ScaleReward:
+        scale: 0.02
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.02
+  buffer_size: 10000
+  learning_starts: 500
+  batch_size: 64
+  train_freq: 1
+  gradient_steps: 1
+  target_update_interval: 100
+  exploration_fraction: 0.5
+  exploration_final_eps: 0.2

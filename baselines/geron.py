@@ -1,0 +1,107 @@
+"""Géron's Figure 18-9, generalised: how fast Q-value iteration, Q-learning and DQN approach q*.
+
+Géron plots Q(s0, a0) against iterations for 50 sweeps of Q-value iteration and 10,000
+steps of Q-learning on his three-state MDP. Here every curve is the *exact* error
+``max |Q̂ − q*|`` over the available state-action pairs (q* from
+:func:`~rl_envs.solvers.value_iteration`), so the exact solution is the zero line, and DQN
+(Stable-Baselines3, the shipped hyperparameters) is a third curve on the same env.
+
+    rlbasics figure 18-9 --env RLBasics/ThreeStateMDP-v0 --out figures/
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from baselines.tabular import q_learning
+from baselines.truth import Learned, TabularTruth
+from rl_envs.solvers import q_value_iteration
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One learner's exact error: ``x`` (sweeps or env steps) and ``error`` (max |Q̂ − q*|)."""
+
+    label: str
+    x: list[int]
+    error: list[float]
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ErrorCurves:
+    env_id: str
+    gamma: float
+    Q_star: np.ndarray
+    sweeps: Curve
+    learners: list[Curve]
+
+
+def _q_error(truth: TabularTruth, Q: np.ndarray) -> float:
+    return float(truth.judge(Learned(Q=Q)).metrics["q_error_max"])
+
+
+def error_curves(
+    env_id: str = "RLBasics/ThreeStateMDP-v0",
+    *,
+    sweeps: int = 50,
+    steps: int = 10_000,
+    seed: int = 0,
+    dqn: bool = True,
+    dqn_steps: int | None = None,
+    points: int = 100,
+) -> ErrorCurves:
+    """The three curves on ``env_id``.
+
+    Q-learning runs as Géron's does: a purely random exploration policy (ε = 1), step size
+    0.05 decaying with decay 0.005 (here per visit of the pair; Géron decays per step), for
+    ``steps`` steps. DQN trains through :func:`~baselines.compare.compare` for ``dqn_steps``
+    (default: the shipped budget) and its curve is that run's exact ``q_error_max``.
+    """
+    env = gym.make(env_id)
+    truth = TabularTruth.from_env(env)
+    Q_star = truth.solution.Q
+    sweep_err = [_q_error(truth, np.where(np.isfinite(Q_star), 0.0, -np.inf))]
+    for k in range(1, sweeps + 1):
+        Q = q_value_iteration(
+            truth.model, gamma=truth.gamma, max_iterations=k, tol=1e-300, raise_on_max=False
+        ).Q
+        sweep_err.append(_q_error(truth, Q))
+    sweeps_curve = Curve("Q-value iteration (exact model)", list(range(sweeps + 1)), sweep_err)
+
+    xs: list[int] = []
+    errs: list[float] = []
+
+    def record(t: int, learned: Learned) -> None:
+        xs.append(t)
+        errs.append(_q_error(truth, learned.Q))
+
+    params = {"epsilon": 1.0, "alpha": 0.05, "alpha_decay": 0.005}
+    q_learning(
+        env,
+        steps=steps,
+        rng=np.random.default_rng(seed),
+        gamma=truth.gamma,
+        callback=record,
+        eval_freq=max(1, steps // points),
+        **params,
+    )
+    learners = [Curve("Q-learning (Géron's settings)", xs, errs, params)]
+    if dqn:
+        from baselines.compare import compare
+
+        result = compare(env_id, algo="dqn", timesteps=dqn_steps, seed=seed)
+        learners.append(
+            Curve(
+                "DQN (SB3, shipped hyperparameters)",
+                [row["timesteps"] for row in result.curve],
+                [row["q_error_max"] for row in result.curve],
+                result.hyperparams,
+            )
+        )
+    env.close()
+    return ErrorCurves(env_id, truth.gamma, Q_star, sweeps_curve, learners)

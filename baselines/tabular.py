@@ -588,4 +588,5 @@ def learner_params(algo: str) -> set[str]:
     )
     fixed = {"env", "steps", "rng", "gamma", "callback", "eval_freq", "_algo", "exploring_starts"}
     params = set(inspect.signature(fn).parameters) - fixed
-    return params - {"first_visit"} if algo == "mc-every-visit" else params
+    fixed_by_name = {"mc-every-visit": {"first_visit"}, "mc-es": {"epsilon"}}  # set by the name
+    return params - fixed_by_name.get(algo, set())

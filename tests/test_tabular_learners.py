@@ -180,7 +180,7 @@ def test_reset_into_a_state_is_validated():
 def test_learner_params_are_what_compare_accepts():
     assert {"alpha", "epsilon", "kappa"} <= learner_params("q-learning")
     assert "first_visit" not in learner_params("mc-every-visit")
-    assert "exploring_starts" not in learner_params("mc-es")
+    assert not {"exploring_starts", "epsilon"} & learner_params("mc-es")  # ES is greedy
 
 
 # ---------------------------------------------------------------- through compare

@@ -124,3 +124,14 @@ def test_cli_ppo_goes_through_compare(capsys):
     assert main(["lq", "--method", "ppo", "--iterations", "2000", "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert "J*/J, exact" in out and "control law u(x)" in out
+
+
+@pytest.mark.slow
+def test_shipped_ppo_learns_a_near_optimal_control_law():
+    # measured: seed 0, 100k steps, J*/J = 0.9668 (12.7 s); not within 1% yet (issue 5)
+    from baselines import compare
+
+    result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", seed=0)
+    m = result.metrics
+    assert m["normalized_score"] > 0.95, m
+    assert abs(m["theta1"] - (-1.009)) < 0.25, m  # θ*₁ of the best stationary law

@@ -128,10 +128,12 @@ def test_cli_ppo_goes_through_compare(capsys):
 
 @pytest.mark.slow
 def test_shipped_ppo_learns_a_near_optimal_control_law():
-    # measured: seed 0, 100k steps, J*/J = 0.9668 (12.7 s); not within 1% yet (issue 5)
+    # measured: seed 0, 150k steps, J*/J = 0.9968, within 1% from step 132,000 (20 s);
+    # seeds 1 and 2 give 0.9994 and 0.9656
     from baselines import compare
 
     result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", seed=0)
     m = result.metrics
-    assert m["normalized_score"] > 0.95, m
+    assert m["normalized_score"] > 0.99, m
+    assert result.steps_to_optimal is not None
     assert abs(m["theta1"] - (-1.009)) < 0.25, m  # θ*₁ of the best stationary law

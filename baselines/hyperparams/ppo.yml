@@ -78,16 +78,21 @@ RLBasics/KArmedBandit-v0:
 
 # Deck 001's LQ system: the actor is linear (pi=[]), so its mean action *is* a control law
 # u = θ1 x + θ2 and is judged exactly; the critic needs a hidden layer for the quadratic V.
+# Costs reach 10^3 per step early on, so SB3's gradient clipping (max_grad_norm 0.5) stalls
+# the actor; it is switched off. Measured (J*/J, exact, 150k steps): seeds 0/1/2 =
+# 0.9968 / 0.9994 / 0.9656; the previous entry (100k, clipping on, log_std_init -1,
+# clip 0.2, λ 0.95, 10 epochs) gave 0.9668 on seed 0.
 RLBasics/LinearQuadratic-v0:
-  n_timesteps: !!float 100000
+  n_timesteps: !!float 150000
   policy: 'MlpPolicy'
   gamma: 1.0
   n_envs: 8
-  policy_kwargs: "dict(net_arch=dict(pi=[], vf=[64, 64]), log_std_init=-1.0)"
+  policy_kwargs: "dict(net_arch=dict(pi=[], vf=[64, 64]), log_std_init=0.0)"
   learning_rate: lin_0.03
   n_steps: 250
   batch_size: 500
-  n_epochs: 10
-  gae_lambda: 0.95
-  ent_coef: 0.0
-  clip_range: 0.2
+  n_epochs: 20
+  gae_lambda: 1.0
+  ent_coef: 0.02
+  clip_range: lin_0.3
+  max_grad_norm: !!float 1e9

@@ -33,6 +33,7 @@ from baselines.truth import (
     TabularTruth,
     Truth,
     aggregate,
+    curve_row,
     first_optimal,
     optimal_since,
 )
@@ -148,11 +149,15 @@ class Comparison:
             lines.append(f"not optimal at the end (first optimal: {first})")
         return "\n".join(lines)
 
+    def _reached(self) -> str:
+        """When the learner first came within 1%, and from when it stayed there."""
+        reached = "never" if self.first_optimal is None else f"first at step {self.first_optimal}"
+        if self.steps_to_optimal is not None:
+            reached += f", from step {self.steps_to_optimal} to the end"
+        return reached
+
     def _prediction_summary(self) -> str:
         m = self.metrics
-        within = "never" if self.first_optimal is None else f"first at step {self.first_optimal}"
-        if self.steps_to_optimal is not None:
-            within += f", from step {self.steps_to_optimal} to the end"
         return "\n".join(
             [
                 f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
@@ -160,15 +165,12 @@ class Comparison:
                 f"|V̂ − v_π| max/mean    {m['value_error_max']:.4g} / {m['value_error_mean']:.4g}"
                 f"   (signed mean {m['value_error_signed_mean']:+.4g}; v_π exact)",
                 f"relative error        {m['value_error_relative']:.4g}   (max error / max |v_π|)",
-                f"within 1%             {within}",
+                f"within 1%             {self._reached()}",
             ]
         )
 
     def _control_summary(self) -> str:
         m = self.metrics
-        reached = "never" if self.first_optimal is None else f"first at step {self.first_optimal}"
-        if self.steps_to_optimal is not None:
-            reached += f", from step {self.steps_to_optimal} to the end"
         return "\n".join(
             [
                 f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
@@ -178,7 +180,7 @@ class Comparison:
                 f"{m['return_optimal']:.4f}   best stationary {m['return_best_stationary']:.4f}",
                 f"|u(x) − u*(x)| max    {m['control_error_max']:.4g}   on x0's ±3 std"
                 f"   (affine fit residual {m['affine_residual_max']:.2g})",
-                f"within 1% of J*       {reached}",
+                f"within 1% of J*       {self._reached()}",
             ]
         )
 
@@ -469,9 +471,7 @@ def _train_tabular(run: _Run, truth: Truth) -> tuple[Comparison, TabularResult, 
 
     def evaluate(step: int, learned: Any) -> None:
         judgement = truth.judge(learned)
-        row: dict[str, Any] = {"timesteps": step}
-        row.update({k: v for k, v in judgement.metrics.items() if isinstance(v, int | float)})
-        row["optimal"] = truth.reached_optimum(judgement)
+        row = curve_row(truth, judgement, step)
         if history and history[-1]["timesteps"] == step:
             history.pop()
         history.append(row)

@@ -19,7 +19,7 @@ import numpy as np
 
 from baselines.tabular import q_learning
 from baselines.truth import Learned, TabularTruth
-from rl_envs.solvers import q_value_iteration
+from rl_envs.solvers import action_values
 
 
 @dataclass(frozen=True)
@@ -65,11 +65,10 @@ def error_curves(
     env = gym.make(env_id)
     truth = TabularTruth.from_env(env)
     Q_star = truth.solution.Q
-    sweep_err = [_q_error(truth, np.where(np.isfinite(Q_star), 0.0, -np.inf))]
-    for k in range(1, sweeps + 1):
-        Q = q_value_iteration(
-            truth.model, gamma=truth.gamma, max_iterations=k, tol=1e-300, raise_on_max=False
-        ).Q
+    Q = np.where(np.isfinite(Q_star), 0.0, -np.inf)  # Géron's Q_0
+    sweep_err = [_q_error(truth, Q)]
+    for _ in range(sweeps):  # Equation 18-3, one sweep: Q <- r + γ P max_a' Q
+        Q = action_values(truth.model, Q.max(axis=1), gamma=truth.gamma)
         sweep_err.append(_q_error(truth, Q))
     sweeps_curve = Curve("Q-value iteration (exact model)", list(range(sweeps + 1)), sweep_err)
 

@@ -30,6 +30,7 @@ from baselines.truth import (
     LearnedControl,
     LQTruth,
     Truth,
+    curve_row,
     first_optimal,
     optimal_since,
 )
@@ -211,12 +212,10 @@ class GroundTruthCallback(BaseCallback):
     def evaluate(self) -> Judgement:
         learned = read_out(self.model, self.truth, self.value_scale)
         judgement = self.truth.judge(learned)
-        row: dict[str, Any] = {"timesteps": int(self.num_timesteps)}
-        for key, value in judgement.metrics.items():
-            if isinstance(value, int | float):
-                row[key] = value
+        row = curve_row(self.truth, judgement, self.num_timesteps)
+        for key, value in row.items():
+            if key not in ("timesteps", "optimal"):
                 self.logger.record(f"truth/{key}", value)
-        row["optimal"] = self.truth.reached_optimum(judgement)
         self.logger.dump(self.num_timesteps)
         if self.history and self.history[-1]["timesteps"] == row["timesteps"]:
             self.history.pop()  # the same step judged again, after the final update

@@ -283,7 +283,8 @@ def mc_prediction(
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
     pi = _policy(run, policy)
-    lr = _Schedule(alpha, 0.0, 0.0, None, None)
+    if alpha is not None:
+        alpha = check_range("alpha", alpha, 0.0, 1.0, open_low=True)
     tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
     V, N = np.zeros(run.S), np.zeros(run.S)
     run.report(lambda: _learned(None, V, pi), force=True)
@@ -307,7 +308,7 @@ def mc_prediction(
             if i < usable and (first is None or first[states[i]] == i):
                 x = states[i]
                 N[x] += 1
-                V[x] += (G - V[x]) * (1.0 / N[x] if lr.alpha is None else lr.alpha)
+                V[x] += (G - V[x]) * (1.0 / N[x] if alpha is None else alpha)
     run.report(lambda: _learned(None, V, pi), force=True)
     return run.result("mc", V=V, policy=pi)
 
@@ -341,7 +342,7 @@ def mc_control(
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
     tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
-    epsilon = 0.0 if exploring_starts else _Schedule(None, 0.0, epsilon, None, None).epsilon
+    epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
     starts = None
     if exploring_starts:
         model = getattr(env.unwrapped, "model", None)

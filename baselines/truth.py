@@ -46,6 +46,14 @@ def optimal_since(steps: list[int], optimal: list[bool]) -> int | None:
     return since
 
 
+def curve_row(truth: Truth, judgement: Judgement, timesteps: int) -> dict[str, Any]:
+    """One learning-curve row: ``timesteps``, every numeric metric, and ``optimal``."""
+    row: dict[str, Any] = {"timesteps": int(timesteps)}
+    row.update({k: v for k, v in judgement.metrics.items() if isinstance(v, int | float)})
+    row["optimal"] = truth.reached_optimum(judgement)
+    return row
+
+
 @dataclass(frozen=True)
 class Learned:
     """What a learner exposes about one tabular env, every array indexed by state.

@@ -229,7 +229,7 @@ def cmd_bandit(args: argparse.Namespace) -> int:
 def cmd_figure(args: argparse.Namespace) -> int:
     with _needs_baselines("figure"):
         from baselines import plots
-        from baselines.compare import atomic_write, check_writable
+        from baselines.compare import _jsonable, atomic_write, check_writable
         from baselines.geron import error_curves
     if args.steps < 1 or args.sweeps < 1:
         raise SystemExit(
@@ -255,7 +255,12 @@ def cmd_figure(args: argparse.Namespace) -> int:
         "gamma": data.gamma,
         "Q_star": [[None if not np.isfinite(q) else q for q in row] for row in data.Q_star],
         "curves": [
-            {"label": c.label, "x": c.x, "error": c.error, "params": _plain(c.params)}
+            {
+                "label": c.label,
+                "x": c.x,
+                "error": c.error,
+                "params": {k: _jsonable(v) for k, v in c.params.items()},
+            }
             for c in curves
         ],
     }
@@ -267,13 +272,6 @@ def cmd_figure(args: argparse.Namespace) -> int:
         print(f"  {c.label:40s} {c.error[-1]:10.4g} after {c.x[-1]} {unit}")
     print(f"wrote {out}/: {stem}.png, {stem}.json")
     return 0
-
-
-def _plain(params: dict) -> dict:
-    return {
-        k: v if isinstance(v, str | int | float | bool | None) else str(v)
-        for k, v in params.items()
-    }
 
 
 def cmd_lq(args: argparse.Namespace) -> int:

@@ -12,10 +12,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
 #: Rows of ``P`` must sum to one within this tolerance.
 ROW_SUM_ATOL = 1e-9
+#: :meth:`TabularModel.from_transitions` builds a dense model when its ``P`` and ``R``
+#: together take at most this many bytes, and a sparse one otherwise.
+DENSE_AUTO_BYTES = 64 * 2**20
+
+Sparse = scipy.sparse.csr_array
 
 
 def _readonly(x: ArrayLike, dtype: type) -> NDArray:
@@ -28,15 +34,151 @@ def _first(mask: NDArray[np.bool_]) -> tuple[int, ...]:
     return tuple(int(i) for i in np.argwhere(mask)[0])
 
 
+def _pair(row: int, A: int) -> str:
+    s, a = divmod(int(row), A)
+    return f"{s}, {a}"
+
+
+def _dense_pair(P_in: ArrayLike, R_in: ArrayLike) -> tuple[NDArray, NDArray, int, int]:
+    """Validate and copy a dense ``(P, R)``; return them with ``S`` and ``A``."""
+    if scipy.sparse.issparse(R_in):
+        raise ValueError("R must be dense like P (or give both sparse), got a sparse R")
+    P = _readonly(P_in, np.float64)
+    if P.ndim != 3 or P.shape[0] != P.shape[2] or 0 in P.shape:
+        raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, got {P.shape}")
+    S, A, _ = P.shape
+    R = _readonly(R_in, np.float64)
+    if R.shape != P.shape:
+        raise ValueError(f"R must have the shape of P {P.shape}, got {R.shape}")
+    if not np.isfinite(P).all():
+        s, a, t = _first(~np.isfinite(P))
+        raise ValueError(f"P[{s}, {a}, {t}] = {P[s, a, t]} is not finite")
+    if (P < 0).any():
+        s, a, t = _first(P < 0)
+        raise ValueError(f"P[{s}, {a}, {t}] = {P[s, a, t]} is negative")
+    row_sums = P.sum(axis=2)
+    bad = np.abs(row_sums - 1.0) > ROW_SUM_ATOL
+    if bad.any():
+        s, a = _first(bad)
+        raise ValueError(
+            f"P[{s}, {a}] sums to {float(row_sums[s, a]):.12g}, not 1 (tolerance {ROW_SUM_ATOL})"
+        )
+    if not np.isfinite(R).all():
+        s, a, t = _first(~np.isfinite(R))
+        raise ValueError(f"R[{s}, {a}, {t}] = {R[s, a, t]} is not finite")
+    return P, R, S, A
+
+
+def _canonical(M: Any, name: str, shape: tuple[int, ...] | None = None) -> Sparse:
+    M = Sparse(M, dtype=np.float64, copy=True)
+    if shape is not None and M.shape != shape:
+        raise ValueError(f"{name} must have the shape of P {shape}, got {M.shape}")
+    M.sum_duplicates()  # sorted indices, one entry per (row, column)
+    return M
+
+
+def _row_ids(M: Sparse) -> NDArray[np.int64]:
+    return np.repeat(np.arange(M.shape[0], dtype=np.int64), np.diff(M.indptr))
+
+
+def _on_pattern(P: Sparse, M: Sparse) -> NDArray[np.float64]:
+    """The entries of ``M`` at the positions of ``P``'s entries (0 where ``M`` has none)."""
+    cols = P.shape[1]
+    want = _row_ids(P) * cols + P.indices
+    have = _row_ids(M) * cols + M.indices  # sorted: both matrices are canonical
+    out = np.zeros(want.size)
+    if have.size:
+        i = np.searchsorted(have, want).clip(max=have.size - 1)
+        found = have[i] == want
+        out[found] = M.data[i[found]]
+    return out
+
+
+def _sparse_pair(P_in: Any, R_in: Any) -> tuple[Sparse, Sparse, int, int]:
+    """Validate and copy a sparse ``(P, R)`` of shape ``(S·A, S)``; ``R`` is stored on
+    ``P``'s pattern (entries where ``P = 0`` do not matter and are dropped)."""
+    if not scipy.sparse.issparse(R_in):
+        raise ValueError("R must be sparse like P, of shape (S*A, S); got a dense R")
+    P = _canonical(P_in, "P")
+    if P.ndim != 2 or 0 in P.shape or P.shape[0] % P.shape[1]:
+        raise ValueError(f"a sparse P must have shape (S*A, S) with S, A >= 1, got {P.shape}")
+    S = P.shape[1]
+    A = P.shape[0] // S
+    R = _canonical(R_in, "R", P.shape)
+    rows = _row_ids(P)
+    for bad, what in ((~np.isfinite(P.data), "is not finite"), (P.data < 0, "is negative")):
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"P[{_pair(rows[i], A)}, {P.indices[i]}] = {P.data[i]} {what}")
+    if not np.isfinite(R.data).all():
+        i = int(np.flatnonzero(~np.isfinite(R.data))[0])
+        raise ValueError(
+            f"R[{_pair(_row_ids(R)[i], A)}, {R.indices[i]}] = {R.data[i]} is not finite"
+        )
+    P.eliminate_zeros()
+    sums = np.bincount(_row_ids(P), weights=P.data, minlength=P.shape[0])
+    bad = np.abs(sums - 1.0) > ROW_SUM_ATOL
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise ValueError(
+            f"P[{_pair(row, A)}] sums to {float(sums[row]):.12g}, not 1 (tolerance {ROW_SUM_ATOL})"
+        )
+    R = Sparse((_on_pattern(P, R), P.indices, P.indptr), shape=P.shape)
+    for arr in (P.data, P.indices, P.indptr, R.data):
+        arr.setflags(write=False)
+    return P, R, S, A
+
+
+def _flat(P: Any, R: Any, S: int, A: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """``(indptr, next_state, prob, reward)`` over rows ``s·A + a``, entries with ``P > 0``."""
+    if scipy.sparse.issparse(P):
+        out = (P.indptr.astype(np.int64), P.indices.astype(np.int64), P.data, R.data)
+    else:
+        P2 = P.reshape(S * A, S)
+        rows, nxt = np.nonzero(P2)
+        indptr = np.zeros(S * A + 1, np.int64)
+        np.cumsum(np.bincount(rows, minlength=S * A), out=indptr[1:])
+        out = (indptr, nxt.astype(np.int64), P2[rows, nxt], R.reshape(S * A, S)[rows, nxt])
+    for arr in out:
+        arr.setflags(write=False)
+    return out
+
+
+def _check_terminal_rows(flat: tuple, terminal: NDArray[np.bool_], A: int) -> None:
+    """Every row of a terminal state must stay put with probability 1 and pay nothing."""
+    indptr, nxt, prob, rew = flat
+    rows = np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
+    s_of = rows // A
+    stay = terminal[s_of] & (nxt == s_of)
+    kept = np.bincount(rows[stay], weights=prob[stay], minlength=indptr.size - 1)
+    term_rows = np.flatnonzero(np.repeat(terminal, A))
+    leaks = term_rows[np.abs(kept[term_rows] - 1.0) > ROW_SUM_ATOL]
+    if leaks.size:
+        s, a = divmod(int(leaks[0]), A)
+        raise ValueError(
+            f"terminal state {s} must be absorbing: P[{s}, {a}, {s}] = {kept[leaks[0]]}, not 1"
+        )
+    paid = stay & (rew != 0.0)
+    if paid.any():
+        i = int(np.flatnonzero(paid)[0])
+        s, a = divmod(int(rows[i]), A)
+        raise ValueError(f"terminal state {s} must pay no reward: R[{s}, {a}, {s}] = {rew[i]}")
+
+
 @dataclass(frozen=True)
 class TabularModel:
-    """Finite MDP with ``S`` states and ``A`` actions.
+    """Finite MDP with ``S`` states and ``A`` actions, stored dense or sparse.
 
     Attributes:
-        P: ``(S, A, S)`` transition probabilities; ``P[s, a]`` is a distribution over ``t``.
-        R: ``(S, A, S)`` reward received on the transition ``s -a-> t``. Rewards are per
-            transition because some models' rewards depend on the successor (the recycling
-            robot's rescue); solvers use the expectation ``r(s, a) = sum_t P R``.
+        P: transition probabilities. Dense: an ``(S, A, S)`` array, ``P[s, a]`` a
+            distribution over ``t``. Sparse (for models whose rows have few successors): a
+            ``scipy.sparse`` matrix of shape ``(S·A, S)`` whose row ``s·A + a`` is
+            ``P[s, a]`` (stored as a read-only :class:`scipy.sparse.csr_array`).
+        R: reward received on the transition ``s -a-> t``, in the layout of ``P`` (only its
+            entries where ``P > 0`` matter; a sparse ``R`` is stored on ``P``'s pattern).
+            Rewards are per transition because some models' rewards depend on the successor
+            (the recycling robot's rescue); solvers use the expectation
+            ``r(s, a) = sum_t P R``.
         terminal: ``(S,)`` bool; entering a terminal state ends the episode. A terminal state
             must be absorbing with zero reward (``P[s, a, s] == 1``, ``R[s, a, s] == 0``), so
             its value is 0 and ``P`` stays stochastic.
@@ -48,14 +190,16 @@ class TabularModel:
         state_names, action_names: optional labels used by renderers and the CLI.
 
     All arrays are copied and made read-only on construction; the model is validated and
-    every error names the offending state and action.
+    every error names the offending state and action. Solvers and environments never index
+    ``P`` themselves: they go through :meth:`expect_next`, :meth:`policy_chain` and
+    :meth:`transitions`, which is why a sparse model works wherever a dense one does.
 
     The discount ``gamma`` is part of the objective, not of the model: solvers take it as a
     keyword argument.
     """
 
-    P: NDArray[np.float64]
-    R: NDArray[np.float64]
+    P: NDArray[np.float64] | Sparse
+    R: NDArray[np.float64] | Sparse
     terminal: NDArray[np.bool_]
     initial: NDArray[np.float64]
     action_mask: NDArray[np.bool_] = field(default=None)  # type: ignore[assignment]
@@ -63,13 +207,10 @@ class TabularModel:
     action_names: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        P = _readonly(self.P, np.float64)
-        if P.ndim != 3 or P.shape[0] != P.shape[2] or 0 in P.shape:
-            raise ValueError(f"P must have shape (S, A, S) with S, A >= 1, got {P.shape}")
-        S, A, _ = P.shape
-        R = _readonly(self.R, np.float64)
-        if R.shape != P.shape:
-            raise ValueError(f"R must have the shape of P {P.shape}, got {R.shape}")
+        if scipy.sparse.issparse(self.P):
+            P, R, S, A = _sparse_pair(self.P, self.R)
+        else:
+            P, R, S, A = _dense_pair(self.P, self.R)
         terminal = _readonly(self.terminal, np.bool_)
         if terminal.shape != (S,):
             raise ValueError(f"terminal must have shape ({S},), got {terminal.shape}")
@@ -84,24 +225,6 @@ class TabularModel:
         mask = _readonly(mask, np.bool_)
         if mask.shape != (S, A):
             raise ValueError(f"action_mask must have shape ({S}, {A}), got {mask.shape}")
-
-        if not np.isfinite(P).all():
-            s, a, t = _first(~np.isfinite(P))
-            raise ValueError(f"P[{s}, {a}, {t}] = {P[s, a, t]} is not finite")
-        if (P < 0).any():
-            s, a, t = _first(P < 0)
-            raise ValueError(f"P[{s}, {a}, {t}] = {P[s, a, t]} is negative")
-        row_sums = P.sum(axis=2)
-        bad = np.abs(row_sums - 1.0) > ROW_SUM_ATOL
-        if bad.any():
-            s, a = _first(bad)
-            raise ValueError(
-                f"P[{s}, {a}] sums to {float(row_sums[s, a]):.12g}, not 1 "
-                f"(tolerance {ROW_SUM_ATOL})"
-            )
-        if not np.isfinite(R).all():
-            s, a, t = _first(~np.isfinite(R))
-            raise ValueError(f"R[{s}, {a}, {t}] = {R[s, a, t]} is not finite")
         bad_start = ~np.isfinite(initial) | (initial < 0)
         if bad_start.any():
             s = int(np.flatnonzero(bad_start)[0])
@@ -111,21 +234,6 @@ class TabularModel:
         empty = ~mask.any(axis=1) & ~terminal
         if empty.any():
             raise ValueError(f"action_mask leaves non-terminal state {_first(empty)[0]} no action")
-        idx = np.flatnonzero(terminal)
-        not_absorbing = np.abs(P[idx, :, idx] - 1.0) > ROW_SUM_ATOL  # (n_terminal, A)
-        if not_absorbing.any():
-            i, a = _first(not_absorbing)
-            raise ValueError(
-                f"terminal state {idx[i]} must be absorbing: P[{idx[i]}, {a}, {idx[i]}] "
-                f"= {P[idx[i], a, idx[i]]}, not 1"
-            )
-        paid = R[idx, :, idx] != 0.0
-        if paid.any():
-            i, a = _first(paid)
-            raise ValueError(
-                f"terminal state {idx[i]} must pay no reward: R[{idx[i]}, {a}, {idx[i]}] "
-                f"= {R[idx[i], a, idx[i]]}"
-            )
         for name, labels, n in (
             ("state_names", self.state_names, S),
             ("action_names", self.action_names, A),
@@ -143,30 +251,131 @@ class TabularModel:
             ("action_mask", mask),
         ):
             object.__setattr__(self, name, value)
-        reward = np.einsum("sat,sat->sa", P, R)
+        object.__setattr__(self, "_n_actions", A)
+        flat = _flat(P, R, S, A)
+        _check_terminal_rows(flat, terminal, A)
+        object.__setattr__(self, "_flat", flat)
+        indptr, _, prob, rew = flat
+        reward = np.add.reduceat(prob * rew, indptr[:-1]).reshape(S, A)
         reward.setflags(write=False)
         object.__setattr__(self, "_reward", reward)
 
     # ------------------------------------------------------------------ properties
     @property
     def n_states(self) -> int:
-        return self.P.shape[0]
+        return self.P.shape[-1]
 
     @property
     def n_actions(self) -> int:
-        return self.P.shape[1]
+        return self._n_actions  # type: ignore[attr-defined]
+
+    @property
+    def is_sparse(self) -> bool:
+        return scipy.sparse.issparse(self.P)
 
     @property
     def reward(self) -> NDArray[np.float64]:
         """``(S, A)`` expected immediate reward ``r(s, a) = sum_t P[s, a, t] R[s, a, t]``."""
         return self._reward  # type: ignore[attr-defined]
 
+    @property
+    def nnz(self) -> int:
+        """Number of ``(s, a, t)`` with ``P[s, a, t] > 0``."""
+        return int(self._flat[0][-1])  # type: ignore[attr-defined]
+
+    # ------------------------------------------------------------------ the model's algebra
+    def expect_next(self, V: ArrayLike) -> NDArray[np.float64]:
+        """``(S, A)`` array ``Σ_t P[s, a, t] V[t]`` for ``V`` of shape ``(S,)``."""
+        V = np.asarray(V, dtype=np.float64)
+        if self.is_sparse:
+            return (self.P @ V).reshape(self.n_states, self.n_actions)
+        return self.P @ V
+
+    def policy_chain(self, pi: ArrayLike) -> NDArray[np.float64] | Sparse:
+        """The Markov chain ``P_π[s, t] = Σ_a π[s, a] P[s, a, t]`` of an ``(S, A)`` policy.
+
+        Dense ``(S, S)`` for a dense model, a sparse ``csr_array`` for a sparse one (both
+        support ``@``, ``.nonzero()`` and indexing by rows and columns).
+        """
+        pi = np.asarray(pi, dtype=np.float64)
+        S, A = self.n_states, self.n_actions
+        if pi.shape != (S, A):
+            raise ValueError(f"pi must have shape ({S}, {A}), got {pi.shape}")
+        if not self.is_sparse:
+            return np.einsum("sat,sa->st", self.P, pi)
+        weights = Sparse(
+            (pi.ravel(), (np.repeat(np.arange(S), A), np.arange(S * A))), shape=(S, S * A)
+        )
+        chain = Sparse(weights @ self.P)
+        chain.eliminate_zeros()
+        return chain
+
+    def transitions(self) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray, NDArray]:
+        """The successors of every pair as read-only CSR arrays over rows ``s·A + a``:
+        ``(indptr, next_state, prob, reward)``, only entries with ``P > 0``, ascending
+        ``next_state`` within a row. Row ``s·A + a`` is
+        ``slice(indptr[s·A + a], indptr[s·A + a + 1])``."""
+        return self._flat  # type: ignore[attr-defined]
+
+    def successors(
+        self, s: int, a: int
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(next_states, probs, rewards)`` of the pair ``(s, a)``, where ``P > 0``."""
+        if not (0 <= s < self.n_states and 0 <= a < self.n_actions):
+            raise ValueError(
+                f"(s, a) must be in 0..{self.n_states - 1} x 0..{self.n_actions - 1}, "
+                f"got ({s}, {a})"
+            )
+        indptr, nxt, prob, rew = self._flat  # type: ignore[attr-defined]
+        row = slice(indptr[s * self.n_actions + a], indptr[s * self.n_actions + a + 1])
+        return nxt[row], prob[row], rew[row]
+
+    def to_sparse(self) -> TabularModel:
+        """The same model with a sparse ``P`` and ``R`` (``self`` if already sparse)."""
+        if self.is_sparse:
+            return self
+        S, A = self.n_states, self.n_actions
+        indptr, nxt, prob, rew = self._flat  # type: ignore[attr-defined]
+        shape = (S * A, S)
+        return self._replace(
+            P=Sparse((prob, nxt, indptr), shape=shape), R=Sparse((rew, nxt, indptr), shape=shape)
+        )
+
+    def to_dense(self) -> TabularModel:
+        """The same model with dense ``(S, A, S)`` arrays (``self`` if already dense)."""
+        if not self.is_sparse:
+            return self
+        S, A = self.n_states, self.n_actions
+        return self._replace(
+            P=self.P.toarray().reshape(S, A, S), R=self.R.toarray().reshape(S, A, S)
+        )
+
+    def _replace(self, **changes: Any) -> TabularModel:
+        fields = dict(
+            P=self.P,
+            R=self.R,
+            terminal=self.terminal,
+            initial=self.initial,
+            action_mask=self.action_mask,
+            state_names=self.state_names,
+            action_names=self.action_names,
+        )
+        return TabularModel(**{**fields, **changes})
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, TabularModel):
             return NotImplemented
+        if self.is_sparse != other.is_sparse or self.P.shape != other.P.shape:
+            return False
+        if self.is_sparse:
+            same = all(
+                np.array_equal(x, y)
+                for x, y in zip(self.transitions(), other.transitions(), strict=True)
+            )
+        else:
+            same = np.array_equal(self.P, other.P) and np.array_equal(self.R, other.R)
         return (
-            np.array_equal(self.P, other.P)
-            and np.array_equal(self.R, other.R)
+            same
             and np.array_equal(self.terminal, other.terminal)
             and np.array_equal(self.initial, other.initial)
             and np.array_equal(self.action_mask, other.action_mask)
@@ -191,12 +400,77 @@ class TabularModel:
 
     def __repr__(self) -> str:
         masked = int((~self.action_mask).sum())
+        kind = f", sparse nnz={self.nnz}" if self.is_sparse else ""
         return (
             f"TabularModel(S={self.n_states}, A={self.n_actions}, "
-            f"terminal={int(self.terminal.sum())}, masked_pairs={masked})"
+            f"terminal={int(self.terminal.sum())}, masked_pairs={masked}{kind})"
         )
 
     # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_transitions(
+        cls,
+        n_states: int,
+        n_actions: int,
+        s: ArrayLike,
+        a: ArrayLike,
+        t: ArrayLike,
+        prob: ArrayLike,
+        reward: ArrayLike,
+        *,
+        terminal: ArrayLike,
+        initial: ArrayLike,
+        action_mask: ArrayLike | None = None,
+        state_names: tuple[str, ...] | None = None,
+        action_names: tuple[str, ...] | None = None,
+        sparse: bool | None = None,
+    ) -> TabularModel:
+        """Build a model from a list of transitions ``(s[i], a[i], t[i], prob[i], reward[i])``.
+
+        Repeated ``(s, a, t)`` entries are merged: probabilities add and rewards are averaged
+        by probability. ``sparse=None`` chooses dense storage when ``P`` and ``R`` take at
+        most :data:`DENSE_AUTO_BYTES` together, sparse otherwise. This is how models too large
+        for ``(S, A, S)`` arrays are built, without a Python loop per transition.
+        """
+        S, A = int(n_states), int(n_actions)
+        if S < 1 or A < 1:
+            raise ValueError(f"n_states and n_actions must be >= 1, got {S} and {A}")
+        cols = [np.asarray(x).ravel() for x in (s, a, t, prob, reward)]
+        if len({c.size for c in cols}) != 1:
+            sizes = [c.size for c in cols]
+            raise ValueError(f"s, a, t, prob, reward must have equal lengths, got {sizes}")
+        s_, a_, t_ = (c.astype(np.int64) for c in cols[:3])
+        p_, r_ = (c.astype(np.float64) for c in cols[3:])
+        for name, idx, n in (("s", s_, S), ("a", a_, A), ("t", t_, S)):
+            bad = (idx < 0) | (idx >= n)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise ValueError(f"{name}[{i}] = {idx[i]} is not in 0..{n - 1}")
+        neg = ~(p_ >= 0)
+        if neg.any():
+            i = int(np.flatnonzero(neg)[0])
+            raise ValueError(f"prob[{i}] = {p_[i]} is not a probability")
+        shape = (S * A, S)
+        rows = s_ * A + a_
+        P = _canonical(Sparse((p_, (rows, t_)), shape=shape), "P")
+        mass = _canonical(Sparse((p_ * r_, (rows, t_)), shape=shape), "R")
+        P.eliminate_zeros()
+        R = Sparse((_on_pattern(P, mass) / P.data, P.indices, P.indptr), shape=shape)
+        if sparse is None:
+            sparse = 2 * S * A * S * 8 > DENSE_AUTO_BYTES
+        if not sparse:
+            P = P.toarray().reshape(S, A, S)
+            R = R.toarray().reshape(S, A, S)
+        return cls(
+            P=P,
+            R=R,
+            terminal=terminal,
+            initial=initial,
+            action_mask=action_mask,
+            state_names=state_names,
+            action_names=action_names,
+        )
+
     @classmethod
     def from_toy_text(cls, env: Any) -> TabularModel:
         """Build the exact model of a gymnasium toy_text env from its ``P`` dictionary.

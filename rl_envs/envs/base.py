@@ -32,7 +32,7 @@ class TabularEnv(gym.Env[int, int]):
     sampled, and, for models with state-dependent action sets, ``action_mask``: the actions
     available in the new state (a fresh array, as in Taxi).
     An action outside ``Discrete(A)`` raises :class:`gymnasium.error.InvalidAction`.
-    An available-action mask is advice: an action outside it does what ``model.P`` says.
+    An available-action mask is advice: an action outside it does what the model says.
     ``reset(options={"state": s})`` starts in the non-terminal state ``s`` instead of
     sampling ``model.initial`` (the exploring starts of Monte Carlo ES; ``info["prob"]``
     is then 1).
@@ -70,22 +70,31 @@ class TabularEnv(gym.Env[int, int]):
         self.s = int(np.flatnonzero(model.initial)[0])
 
     def _prepare_sampler(self, model: TabularModel) -> None:
-        # Each (s, a) row keeps only its K most likely successors (K = the largest number
-        # of successors of any row), sorted, with a cumulative distribution to search.
-        P = model.P
-        K = int((P > 0).sum(axis=2).max())
-        # copied: a view would keep the whole (S, A, S) index array alive
-        order = np.argsort(-P, axis=2, kind="stable")[:, :, :K].copy()
-        prob = np.take_along_axis(P, order, axis=2)
-        cdf = np.cumsum(prob, axis=2)
+        # Each (s, a) row keeps its successors sorted by decreasing probability (ties by
+        # state index), padded to K = the largest number of successors of any row, with a
+        # cumulative distribution to search. Built from the model's CSR transitions, so a
+        # sparse model costs memory in proportion to its non-zeros.
+        S, A = model.n_states, model.n_actions
+        indptr, nxt, prob, rew = model.transitions()
+        counts = np.diff(indptr)
+        K = int(counts.max())
+        rows = np.repeat(np.arange(S * A), counts)
+        order = np.lexsort((nxt, -prob, rows))  # grouped by row, as in the CSR
+        col = np.arange(rows.size) - indptr[rows]
+        shape = (S * A, K)
+        self._next = np.zeros(shape, np.int64)
+        self._prob = np.zeros(shape)
+        self._rew = np.zeros(shape)
+        self._next[rows, col] = nxt[order]
+        self._prob[rows, col] = prob[order]
+        self._rew[rows, col] = rew[order]
+        cdf = np.cumsum(self._prob, axis=1)
         # from the last positive entry on, the cdf is exactly 1: rounding can never make a
-        # draw u < 1 fall past it onto a zero-probability successor
-        last = (prob > 0).sum(axis=2, keepdims=True) - 1
-        cdf[np.arange(K)[None, None, :] >= last] = 1.0
-        self._cdf = cdf
-        self._next = order
-        self._prob = prob
-        self._rew = np.take_along_axis(model.R, order, axis=2)
+        # draw u < 1 fall past it onto a padding entry
+        cdf[np.arange(K)[None, :] >= (counts - 1)[:, None]] = 1.0
+        self._cdf, self._next, self._prob, self._rew = (
+            x.reshape(S, A, K) for x in (cdf, self._next, self._prob, self._rew)
+        )
         self._terminal = model.terminal
         self._masks = model.action_mask
         self._masked = bool((~model.action_mask).any())

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.model import TabularModel
@@ -60,7 +62,7 @@ def absorbing_chain(model: TabularModel, policy: ArrayLike | None = None) -> Abs
             )
         policy = np.zeros(model.n_states, dtype=np.int64)
     pi = policy_matrix(model, policy)
-    P_pi = np.einsum("sat,sa->st", model.P, pi)
+    P_pi = model.policy_chain(pi)
     stuck = _improper_states(P_pi, model.terminal)
     if stuck.size:
         shown = ", ".join(str(s) for s in stuck[:10]) + (", ..." if stuck.size > 10 else "")
@@ -75,9 +77,14 @@ def absorbing_chain(model: TabularModel, policy: ArrayLike | None = None) -> Abs
     probabilities = np.zeros((S, ends.size))
     probabilities[ends, np.arange(ends.size)] = 1.0
     if live.size:
-        I_minus_Q = np.eye(live.size) - P_pi[np.ix_(live, live)]
-        rhs = np.column_stack([np.ones(live.size), P_pi[np.ix_(live, ends)]])
-        x = scipy.linalg.solve(I_minus_Q, rhs)
+        if model.is_sparse:
+            block = P_pi[live]
+            rhs = np.column_stack([np.ones(live.size), block[:, ends].toarray()])
+            I_minus_Q = scipy.sparse.identity(live.size, format="csc") - block[:, live].tocsc()
+            x = scipy.sparse.linalg.splu(I_minus_Q).solve(rhs)
+        else:
+            rhs = np.column_stack([np.ones(live.size), P_pi[np.ix_(live, ends)]])
+            x = scipy.linalg.solve(np.eye(live.size) - P_pi[np.ix_(live, live)], rhs)
         steps[live] = x[:, 0]
         probabilities[live] = x[:, 1:]
     return Absorption(steps=steps, probabilities=probabilities, terminal_states=ends)

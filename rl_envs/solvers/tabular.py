@@ -27,9 +27,10 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 import scipy.sparse.csgraph
+import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.model import ROW_SUM_ATOL, TabularModel
+from rl_envs.model import ROW_SUM_ATOL, Sparse, TabularModel
 
 __all__ = [
     "ConvergenceError",
@@ -150,7 +151,9 @@ def policy_matrix(model: TabularModel, policy: ArrayLike) -> NDArray[np.float64]
     return pi
 
 
-def _improper_states(P_pi: NDArray[np.float64], terminal: NDArray[np.bool_]) -> NDArray[np.intp]:
+def _improper_states(
+    P_pi: NDArray[np.float64] | Sparse, terminal: NDArray[np.bool_]
+) -> NDArray[np.intp]:
     """States from which the chain ``P_pi`` never reaches a terminal state.
 
     A finite chain is absorbed with probability 1 from ``s`` iff a terminal state is reachable
@@ -159,7 +162,7 @@ def _improper_states(P_pi: NDArray[np.float64], terminal: NDArray[np.bool_]) -> 
     search on the reversed graph, from a virtual node linked to all terminal states.
     """
     S = P_pi.shape[0]
-    rows, cols = np.nonzero(P_pi > 0)
+    rows, cols = P_pi.nonzero()  # a dense (S, S) array or a sparse one: entries are >= 0
     # reversed edges t -> s, plus virtual node S -> every terminal state
     src = np.concatenate([cols, np.full(int(terminal.sum()), S)])
     dst = np.concatenate([rows, np.flatnonzero(terminal)])
@@ -173,7 +176,28 @@ def _improper_states(P_pi: NDArray[np.float64], terminal: NDArray[np.bool_]) -> 
 def improper_states(model: TabularModel, policy: ArrayLike) -> NDArray[np.intp]:
     """States from which ``policy`` never reaches a terminal state (empty if it is proper)."""
     pi = policy_matrix(model, policy)
-    return _improper_states(np.einsum("sat,sa->st", model.P, pi), model.terminal)
+    return _improper_states(model.policy_chain(pi), model.terminal)
+
+
+def _chain(model: TabularModel, policy: NDArray[np.int64]) -> NDArray[np.float64] | Sparse:
+    """``P_π`` of a deterministic policy given as ``(S,)`` action indices."""
+    pi = np.zeros((model.n_states, model.n_actions))
+    pi[np.arange(model.n_states), policy] = 1.0
+    return model.policy_chain(pi)
+
+
+def _solve_live(
+    P_pi: NDArray[np.float64] | Sparse, live: NDArray[np.bool_], gamma: float, b: NDArray
+) -> NDArray[np.float64]:
+    """Solve ``(I - γ P_π[live, live]) x = b``: LU for a dense chain, sparse LU for a
+    sparse one."""
+    n = int(live.sum())
+    if isinstance(P_pi, np.ndarray):
+        return scipy.linalg.solve(np.eye(n) - gamma * P_pi[np.ix_(live, live)], b)
+    idx = np.flatnonzero(live)
+    sub = P_pi[idx][:, idx]
+    system = scipy.sparse.identity(n, format="csc") - gamma * sub.tocsc()
+    return np.atleast_1d(scipy.sparse.linalg.spsolve(system, b))
 
 
 def _raise_improper(states: NDArray[np.intp], who: str) -> None:
@@ -196,7 +220,7 @@ def action_values(model: TabularModel, V: ArrayLike, *, gamma: float) -> NDArray
     V = np.asarray(V, dtype=np.float64)
     if V.shape != (model.n_states,):
         raise ValueError(f"V must have shape ({model.n_states},), got {V.shape}")
-    Q = model.reward + gamma * (model.P @ V)
+    Q = model.reward + gamma * model.expect_next(V)
     Q[~model.action_mask] = -np.inf
     Q[model.terminal] = 0.0
     return Q
@@ -222,7 +246,7 @@ def _backup(
     model: TabularModel, V: NDArray[np.float64], gamma: float, masked_reward: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     # masked_reward carries -inf on unavailable actions, so max/argmax ignore them
-    return masked_reward + gamma * (model.P @ V)
+    return masked_reward + gamma * model.expect_next(V)
 
 
 def _masked_reward(model: TabularModel) -> NDArray[np.float64]:
@@ -260,7 +284,7 @@ def policy_evaluation(
     """
     gamma = _check_gamma(gamma)
     pi = policy_matrix(model, policy)
-    P_pi = np.einsum("sat,sa->st", model.P, pi)
+    P_pi = model.policy_chain(pi)
     r_pi = np.einsum("sa,sa->s", model.reward, pi)
     live = ~model.terminal
     if horizon is not None:
@@ -277,12 +301,12 @@ def policy_evaluation(
             _raise_improper(improper, "policy")
     V = np.zeros(model.n_states)
     if method == "exact":
-        A = np.eye(int(live.sum())) - gamma * P_pi[np.ix_(live, live)]
         with warnings.catch_warnings():
             warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+            warnings.simplefilter("error", scipy.sparse.linalg.MatrixRankWarning)
             try:
-                V[live] = scipy.linalg.solve(A, r_pi[live])
-            except scipy.linalg.LinAlgWarning as exc:
+                V[live] = _solve_live(P_pi, live, gamma, r_pi[live])
+            except (scipy.linalg.LinAlgWarning, scipy.sparse.linalg.MatrixRankWarning) as exc:
                 # e.g. γ = 1 and a policy that terminates only after ~1e15 steps: double
                 # precision cannot represent its value; say so instead of returning noise
                 raise ImproperPolicyError(
@@ -310,10 +334,8 @@ def policy_evaluation(
 # ---------------------------------------------------------------------------- control
 def _no_policy_terminates(model: TabularModel) -> NDArray[np.intp]:
     """States from which no policy can reach a terminal state (γ = 1 has no finite optimum)."""
-    P_any = np.einsum(
-        "sat,sa->st",
-        model.P,
-        model.action_mask / model.action_mask.sum(1, keepdims=True).clip(min=1),
+    P_any = model.policy_chain(
+        model.action_mask / model.action_mask.sum(1, keepdims=True).clip(min=1)
     )
     return _improper_states(P_any, model.terminal)
 
@@ -428,17 +450,18 @@ def _proper_policy(
     relaxation, one array expression per layer. ``allowed`` (``(S, A)`` bool) restricts the
     actions further, e.g. to the optimal ones.
     """
-    S = model.n_states
+    S, A = model.n_states, model.n_actions
     allowed = model.action_mask if allowed is None else allowed & model.action_mask
-    can = (model.P > 0) & allowed[:, :, None]  # (S, A, S)
-    d = np.where(model.terminal, 0.0, np.inf)
-    for _ in range(S):
-        via = np.where(can, d[None, None, :], np.inf).min(axis=2)  # (S, A)
-        d_new = np.minimum(d, 1.0 + via.min(axis=1))
-        if np.array_equal(d_new, d):
-            break
-        d = d_new
-    via = np.where(can, d[None, None, :], np.inf).min(axis=2)
+    indptr, nxt, _, _ = model.transitions()
+    rows = np.repeat(np.arange(S * A), np.diff(indptr))
+    ok = allowed.ravel()[rows]
+    # d = breadth-first distance to the terminal states over the edges s -> t of allowed
+    # actions (reversed, from a virtual node S linked to every terminal state)
+    src = np.concatenate([nxt[ok], np.full(int(model.terminal.sum()), S)])
+    dst = np.concatenate([rows[ok] // A, np.flatnonzero(model.terminal)])
+    graph = scipy.sparse.csr_array((np.ones(src.size), (src, dst)), shape=(S + 1, S + 1))
+    d = scipy.sparse.csgraph.shortest_path(graph, indices=S, unweighted=True)[:S]
+    via = np.minimum.reduceat(d[nxt], indptr[:-1]).reshape(S, A)  # every row has an entry
     return np.argmin(np.where(allowed, via, np.inf), axis=1).astype(np.int64)
 
 
@@ -450,13 +473,12 @@ def _terminating_greedy(
     policy = greedy_policy(Q)
     if gamma < 1.0:
         return policy
-    rows = np.arange(model.n_states)
-    stuck = _improper_states(model.P[rows, policy], model.terminal)
+    stuck = _improper_states(_chain(model, policy), model.terminal)
     if not stuck.size:
         return policy
     way_out = _proper_policy(model, optimal_actions(Q))
     policy[stuck] = way_out[stuck]
-    still = _improper_states(model.P[rows, policy], model.terminal)
+    still = _improper_states(_chain(model, policy), model.terminal)
     if still.size:
         shown = ", ".join(str(s) for s in still[:10])
         raise ImproperPolicyError(

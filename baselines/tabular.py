@@ -40,6 +40,7 @@ Q-learning (6.5), n-step TD (7.1). Géron, Hands-On ML, ch. 18: Equations 18-4 (
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import math
 from collections import deque
@@ -554,6 +555,105 @@ def q_learning(
     return run.result("q-learning" if kappa is None else "q-learning-f", Q=Q)
 
 
+def afterstate_td(
+    env: gym.Env,
+    *,
+    steps: int,
+    rng: np.random.Generator,
+    gamma: float | None = None,
+    alpha: float = 0.1,
+    alpha_decay: float = 0.01,
+    epsilon: float = 0.1,
+    epsilon_final: float | None = None,
+    epsilon_decay_steps: int | None = None,
+    initial_value: float = 0.5,
+    callback: Callback | None = None,
+    eval_freq: int | None = None,
+) -> TabularResult:
+    """The deck's tic-tac-toe learner (S&B 1.5, deck 003): a table of afterstate values.
+
+    ``V(b)`` estimates the value of the position ``b`` right after our move, before the
+    opponent replies (S&B 6.8's afterstates; ``env.unwrapped.afterstate(s, a)`` says which
+    position a move makes). Moves are greedy in ``V(afterstate(s, a))``, except that with
+    probability ``epsilon`` (10% in the deck) a move is uniformly random: exploratory. After
+    every greedy move the previous afterstate is backed up towards the new one,
+    ``V(b) ← V(b) + α [r + γ V(b') − V(b)]``, and at the end of the game the last one
+    towards the final reward, ``V(b) ← V(b) + α [r − V(b)]``. An exploratory move causes
+    no backup of the afterstate before it (S&B Figure 1.1: no arrow from e to c); its own
+    afterstate is backed up by the next greedy move as usual.
+
+    The deck starts from 1 for won positions, 0 for lost or drawn ones and 0.5 elsewhere,
+    and has no rewards. Here every position starts at ``initial_value`` (0.5) and the env's
+    reward (1 for a win, 0 otherwise: RLBasics/TicTacToe-v0's defaults) teaches the final
+    positions their value on their first backup; the fixed point is the same: ``V(b)`` is
+    the probability of winning after ``b`` when we play greedily from then on, and
+    ``Q(s, a) = V(afterstate(s, a))`` is what the judge compares with ``q*``. The deck's
+    α = 0.1 is the default; ``alpha_decay`` lets it shrink, as S&B say it must for the
+    values to converge.
+    """
+    run = _Run(env, steps, rng, gamma, callback, eval_freq)
+    sched = _Schedule(alpha, alpha_decay, epsilon, epsilon_final, epsilon_decay_steps)
+    initial_value = check_range("initial_value", initial_value, -math.inf, math.inf)
+    after = _afterstate_table(env.unwrapped, run.S, run.A)
+    g = run.gamma
+    V = np.full(int(after.max()) + 1, initial_value)
+    updates = np.zeros(V.size, np.int64)
+
+    def read() -> Learned:
+        return Learned(Q=np.where(after >= 0, V[np.maximum(after, 0)], 0.0))
+
+    def backup(b: int, target: float) -> None:
+        V[b] += sched.step_size(updates[b]) * (target - V[b])
+        updates[b] += 1
+
+    run.report(read, force=True)
+    while not run.done:
+        s, available = run.reset()
+        previous, reward = -1, 0.0  # our last afterstate, waiting for its backup
+        while True:
+            if run.rng.random() < sched.eps(run.t):
+                a, greedy = run.random_action(available), False
+            else:
+                a, greedy = run.greedy(V[after[s]], available), True
+            b = int(after[s, a])
+            if b < 0:
+                raise ValueError(f"env.unwrapped.afterstate({s}, {a}) is undefined for a move")
+            if previous >= 0 and greedy:
+                backup(previous, reward + g * V[b])
+            t, reward, terminated, truncated, available = run.step(s, a)
+            if terminated:
+                backup(b, reward)
+            previous = b
+            run.report(read)
+            if terminated or truncated:
+                break
+            s = t
+    run.report(read, force=True)
+    return run.result("afterstate-td", Q=read().Q)
+
+
+def _afterstate_table(base: Any, S: int, A: int) -> NDArray[np.int64]:
+    """``(S, A)``: a compact index of ``base.afterstate(s, a)`` for every legal move, −1
+    where there is none (an occupied cell, a final position)."""
+    if not callable(getattr(base, "afterstate", None)):
+        raise TypeError(
+            f"afterstate-td needs an env with afterstate(state, action) (e.g. "
+            f"RLBasics/TicTacToe-v0); {type(base).__name__} has none"
+        )
+    codes = np.full((S, A), -1, np.int64)
+    for s in range(S):
+        for a in range(A):
+            with contextlib.suppress(ValueError):  # no such move
+                codes[s, a] = base.afterstate(s, a)
+    found = codes >= 0
+    if not found.any():
+        raise ValueError("env.unwrapped.afterstate is undefined for every (state, action)")
+    _, compact = np.unique(codes[found], return_inverse=True)
+    out = np.full((S, A), -1, np.int64)
+    out[found] = compact
+    return out
+
+
 def _mc_es(env: gym.Env, **kwargs: Any) -> TabularResult:
     return mc_control(env, exploring_starts=True, **kwargs)
 
@@ -577,6 +677,7 @@ LEARNERS: dict[str, Callable[..., TabularResult]] = {
     "sarsa": sarsa,
     "q-learning": q_learning,
     "q-learning-f": _q_learning_f,
+    "afterstate-td": afterstate_td,
 }
 #: Learners that predict ``v_π`` of a given policy (the rest learn ``q*``).
 PREDICTION = ("mc", "mc-every-visit", "td0", "n-step-td")

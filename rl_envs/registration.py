@@ -14,6 +14,8 @@ _ENVS: dict[str, tuple[str, int | None]] = {
     f"{NAMESPACE}/CliffRoom-v0": ("rl_envs.envs.cliff_room:CliffRoomEnv", 200),
     f"{NAMESPACE}/RecyclingRobot-v0": ("rl_envs.envs.recycling_robot:RecyclingRobotEnv", 100),
     f"{NAMESPACE}/ThreeStateMDP-v0": ("rl_envs.envs.three_state_mdp:ThreeStateMDPEnv", 200),
+    # every game ends within 5 moves of the agent
+    f"{NAMESPACE}/TicTacToe-v0": ("rl_envs.envs.tic_tac_toe:TicTacToeEnv", None),
     # the bandit truncates itself after its `steps` kwarg (1000 pulls by default)
     f"{NAMESPACE}/KArmedBandit-v0": ("rl_envs.envs.bandit:KArmedBanditEnv", None),
     # truncates itself after its `horizon` kwarg (50 steps), which the exact solution uses

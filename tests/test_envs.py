@@ -117,7 +117,8 @@ def test_pickled_model_is_equal_and_read_only(env_id):
     env = gym.make(env_id)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.unwrapped.model == env.unwrapped.model
-    assert not clone.unwrapped.model.P.flags.writeable
+    for arr in clone.unwrapped.model.transitions():
+        assert not arr.flags.writeable
 
 
 @pytest.mark.parametrize("env_id", TABULAR_IDS)
@@ -165,19 +166,45 @@ def test_model_is_read_only_and_unwrapped(env_id):
     env = gym.make(env_id)
     m = env.unwrapped.model
     assert isinstance(m, rl_envs.TabularModel)
-    for arr in (m.P, m.R, m.terminal, m.initial, m.action_mask, m.reward):
+    for arr in (m.terminal, m.initial, m.action_mask, m.reward, *m.transitions()):
         assert not arr.flags.writeable
     with pytest.raises(ValueError):
-        m.P[0, 0, 0] = 0.5
+        if m.is_sparse:
+            m.P.data[0] = 0.5
+        else:
+            m.P[0, 0, 0] = 0.5
     assert 0.0 <= env.unwrapped.gamma <= 1.0
-    grid = env.unwrapped.to_grid(np.arange(m.n_states, dtype=float))
-    assert np.nansum(grid) == m.n_states * (m.n_states - 1) / 2
+    if env.unwrapped.layout is not None:
+        grid = env.unwrapped.to_grid(np.arange(m.n_states, dtype=float))
+        assert np.nansum(grid) == m.n_states * (m.n_states - 1) / 2
+
+
+def _longest_episode(m):
+    """The most steps any action sequence can take before a terminal state, or
+    ``n_states + 1`` if some sequence can go on forever (the live states have a cycle)."""
+    indptr, nxt, _, _ = m.transitions()
+    rows = np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
+    src, dst = rows // m.n_actions, nxt
+    done = m.terminal.copy()
+    for depth in range(1, m.n_states + 1):
+        open_dst = ~done[dst]
+        blocked = np.zeros(m.n_states, bool)
+        blocked[src[open_dst]] = True
+        newly = ~done & ~blocked
+        if not newly.any():
+            return m.n_states + 1
+        done |= newly
+        if done.all():
+            return depth
+    return m.n_states + 1
 
 
 @pytest.mark.parametrize("env_id", TABULAR_IDS)
 def test_continuing_tasks_are_truncated(env_id):
     env = gym.make(env_id)
-    assert env.spec.max_episode_steps is not None
+    if env.spec.max_episode_steps is None:
+        # only a game that ends by itself may go without a limit: no state can be revisited
+        assert _longest_episode(env.unwrapped.model) <= env.unwrapped.model.n_states
     if not env.unwrapped.model.terminal.any():
         # continuing tasks start uniformly, so every state's value is learned
         np.testing.assert_allclose(env.unwrapped.model.initial, 1 / env.unwrapped.model.n_states)

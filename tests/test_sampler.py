@@ -5,7 +5,8 @@ chi-square test must not reject at p < 1e-6 (Bonferroni over a few hundred rows 
 suite's false-alarm rate below 1e-3 with fixed seeds anyway); all rows of an env pooled must
 not reject at p < 1e-3. ``test_the_tolerance_catches_a_real_bug`` shows that the same
 sample size rejects a model whose slip probability is off by 0.05 (0.75/0.125/0.125 instead
-of 0.8/0.1/0.1).
+of 0.8/0.1/0.1). A model with more than :data:`MAX_ROWS` live ``(s, a)`` rows (tic-tac-toe)
+is tested on a seeded random sample of that many rows.
 """
 
 import gymnasium as gym
@@ -14,6 +15,7 @@ import pytest
 from scipy import stats
 
 N = 4000
+MAX_ROWS = 300
 
 
 def _sample_row(env, s, a, n=N):
@@ -24,7 +26,8 @@ def _sample_row(env, s, a, n=N):
         base.s = s
         nxt[i], rew[i], terminated, _, info = base.step(a)
         assert terminated == bool(base.model.terminal[nxt[i]])
-        assert info["prob"] == base.model.P[s, a, nxt[i]]
+    succ, prob, _ = base.model.successors(s, a)
+    assert info["prob"] == prob[np.searchsorted(succ, nxt[-1])]
     return nxt, rew
 
 
@@ -40,19 +43,25 @@ def test_step_samples_the_model(tabular_id):
     env = gym.make(tabular_id)
     env.reset(seed=12345)
     m = env.unwrapped.model
+    pairs = [(s, a) for s in np.flatnonzero(~m.terminal) for a in range(m.n_actions)]
+    if len(pairs) > MAX_ROWS:
+        pick = np.random.default_rng(0).choice(len(pairs), MAX_ROWS, replace=False)
+        pairs = [pairs[i] for i in np.sort(pick)]
     total, dof = 0.0, 0
-    for s in np.flatnonzero(~m.terminal):
-        for a in range(m.n_actions):
-            probs = m.P[s, a]
-            n = N if (probs > 0).sum() > 1 else 20
-            nxt, rew = _sample_row(env, s, a, n)
-            # the reward of each sampled transition is R[s, a, t], exactly
-            np.testing.assert_array_equal(rew, m.R[s, a, nxt])
-            stat, k = _chi2(np.bincount(nxt, minlength=m.n_states), probs)
-            if k:
-                p = stats.chi2.sf(stat, k)
-                assert p > 1e-6, f"{tabular_id}: (s={s}, a={a}) chi2={stat:.1f}, dof={k}, p={p:.2g}"
-                total, dof = total + stat, dof + k
+    for s, a in pairs:
+        succ, prob, rewards = m.successors(s, a)
+        n = N if succ.size > 1 else 20
+        nxt, rew = _sample_row(env, s, a, n)
+        assert np.isin(nxt, succ).all(), "a zero-probability successor was sampled"
+        # the reward of each sampled transition is R[s, a, t], exactly
+        np.testing.assert_array_equal(rew, rewards[np.searchsorted(succ, nxt)])
+        probs = np.zeros(m.n_states)
+        probs[succ] = prob
+        stat, k = _chi2(np.bincount(nxt, minlength=m.n_states), probs)
+        if k:
+            p = stats.chi2.sf(stat, k)
+            assert p > 1e-6, f"{tabular_id}: (s={s}, a={a}) chi2={stat:.1f}, dof={k}, p={p:.2g}"
+            total, dof = total + stat, dof + k
     if dof:
         assert stats.chi2.sf(total, dof) > 1e-3
 

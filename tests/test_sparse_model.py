@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import scipy.sparse
+from conftest import TABULAR_IDS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_solvers import assert_solvers_agree, random_mdp
@@ -24,13 +25,17 @@ from rl_envs.solvers import (
 )
 from rl_envs.solvers.tabular import _proper_policy
 
+#: The lecture envs whose own model is dense (each is compared with its sparse twin).
+DENSE_IDS = [i for i in TABULAR_IDS if not gym.make(i).unwrapped.model.is_sparse]
+
 
 def _uniform(m):
     return m.action_mask / m.action_mask.sum(axis=1, keepdims=True)
 
 
-def test_solvers_give_the_same_answers_on_the_sparse_model(tabular_id):
-    env = gym.make(tabular_id).unwrapped
+@pytest.mark.parametrize("env_id", DENSE_IDS)
+def test_solvers_give_the_same_answers_on_the_sparse_model(env_id):
+    env = gym.make(env_id).unwrapped
     dense = env.model
     sparse = dense.to_sparse()
     assert sparse.is_sparse and not dense.is_sparse
@@ -85,8 +90,9 @@ def test_the_sparse_model_names_improper_states_under_gamma_one():
         value_iteration(grid, gamma=1.0)
 
 
-def test_an_env_on_the_sparse_model_samples_exactly_as_on_the_dense_one(tabular_id):
-    env = gym.make(tabular_id).unwrapped
+@pytest.mark.parametrize("env_id", DENSE_IDS)
+def test_an_env_on_the_sparse_model_samples_exactly_as_on_the_dense_one(env_id):
+    env = gym.make(env_id).unwrapped
     twin = TabularEnv(env.model.to_sparse(), env.layout, gamma=env.gamma)
     rng = np.random.default_rng(0)
     actions = rng.integers(0, env.model.n_actions, 2000)

@@ -13,6 +13,7 @@ from rl_envs.envs.three_state_mdp import (
     markov_chain_model,
     three_state_mdp_model,
 )
+from rl_envs.envs.tic_tac_toe import TicTacToeEnv, tic_tac_toe_model
 
 __all__ = [
     "CliffRoomEnv",
@@ -25,10 +26,12 @@ __all__ = [
     "RobotRoomEnv",
     "TabularEnv",
     "ThreeStateMDPEnv",
+    "TicTacToeEnv",
     "cliff_room_model",
     "gridworld_model",
     "markov_chain_model",
     "recycling_robot_model",
     "robot_room_model",
     "three_state_mdp_model",
+    "tic_tac_toe_model",
 ]

@@ -19,14 +19,15 @@ class TabularEnv(gym.Env[int, int]):
     """A gymnasium env whose ``reset`` and ``step`` sample a :class:`TabularModel`.
 
     Subclasses build the model (with a pure ``*_model`` function) and a :class:`GridLayout`
-    for rendering and :meth:`to_grid`; this class does the sampling. ``step`` draws one
+    for rendering and :meth:`to_grid` (or ``None`` and their own ``render``, when states
+    are not cells of a room); this class does the sampling. ``step`` draws one
     uniform number from ``self.np_random`` and looks it up in precomputed cumulative
     successor rows, so the dynamics the solvers read are exactly the dynamics sampled.
 
     Attributes:
         model: the exact :class:`TabularModel` (through wrappers: ``env.unwrapped.model``).
         gamma: the textbook discount of the task.
-        layout: the :class:`GridLayout` of the picture.
+        layout: the :class:`GridLayout` of the picture, or ``None``.
 
     ``info`` holds ``prob``, the probability of the transition or start state just
     sampled, and, for models with state-dependent action sets, ``action_mask``: the actions
@@ -49,7 +50,7 @@ class TabularEnv(gym.Env[int, int]):
     def __init__(
         self,
         model: TabularModel,
-        layout: GridLayout,
+        layout: GridLayout | None,
         *,
         gamma: float,
         render_mode: str | None = None,
@@ -57,7 +58,7 @@ class TabularEnv(gym.Env[int, int]):
         check_render_mode(render_mode, self.metadata)
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma}")
-        if layout.n_states != model.n_states:
+        if layout is not None and layout.n_states != model.n_states:
             raise ValueError(f"layout has {layout.n_states} cells for {model.n_states} states")
         self.model = model
         self.layout = layout
@@ -137,6 +138,8 @@ class TabularEnv(gym.Env[int, int]):
                 "'rgb_array' to gymnasium.make."
             )
             return None
+        if self.layout is None:
+            raise NotImplementedError(f"{type(self).__name__} must implement render()")
         if self.render_mode == "ansi":
             return self.layout.render_ansi(self.s)
         return self.layout.render_rgb(self.s, self.colors)
@@ -148,6 +151,8 @@ class TabularEnv(gym.Env[int, int]):
 
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""
+        if self.layout is None:
+            raise TypeError(f"{type(self).__name__}'s states are not cells of a grid")
         return self.layout.to_grid(values)
 
 

@@ -119,8 +119,9 @@ class Comparison:
         lines = [
             f"{self.env_id}  {self.algo}  {self.timesteps} steps  seed {self.seed}  "
             f"{self.wall_seconds:.1f} s",
-            f"policy agreement      {m['policy_agreement']:.3f}"
-            + (f"   wrong in states {m['wrong_states']}" if m["wrong_states"] else ""),
+            f"policy agreement      {m['policy_agreement']:.3f}" + _wrong(m["wrong_states"]),
+            f"  on its own path     {m['policy_agreement_on_policy']:.3f}   "
+            f"({m['states_on_policy']} non-terminal states the greedy policy reaches)",
             f"normalised score      {m['normalized_score']:.4f}   (greedy policy, exact)",
         ]
         if "normalized_score_stochastic" in m:
@@ -133,7 +134,8 @@ class Comparison:
             f"   uniform random {m['return_uniform']:.4f}",
             f"policy value gap max  {m['policy_value_gap_max']:.4g}   (V* − V^greedy)",
             f"value error max/mean  {m['value_error_max']:.4g} / {m['value_error_mean']:.4g}"
-            f"   (signed mean {m['value_error_signed_mean']:+.4g})",
+            f"   (signed mean {m['value_error_signed_mean']:+.4g}; max on its own path "
+            f"{m['value_error_on_policy_max']:.4g})",
         ]
         if "signed_q_error_mean" in m:
             lines.append(
@@ -211,6 +213,13 @@ class Comparison:
         return "\n".join(lines)
 
 
+def _wrong(states: list[int], shown: int = 20) -> str:
+    if not states:
+        return ""
+    more = f", ... ({len(states)} in all)" if len(states) > shown else ""
+    return f"   wrong in states {', '.join(map(str, states[:shown]))}{more}"
+
+
 def _jsonable(value: Any) -> Any:
     return value if isinstance(value, str | int | float | bool | list | dict | None) else str(value)
 
@@ -273,8 +282,10 @@ def _save(result: Comparison, agent: Any, truth: Truth, out: Path) -> None:
     elif not isinstance(truth, BanditTaskTruth):  # a bandit's are saved per task, as trained
         atomic_write(out / "model.zip", lambda p: agent.save(p))
     atomic_write(out / "report.txt", lambda p: p.write_text(result.report + "\n"))
-    if isinstance(truth, TabularTruth):
+    if isinstance(truth, TabularTruth) and truth.env.layout is not None:
         atomic_write(out / "values.png", lambda p: plots.values_figure(truth, result.judgement, p))
+    elif isinstance(truth, TabularTruth):
+        pass  # states that are not cells of a grid have no value picture; report.txt has it
     elif isinstance(truth, LQTruth):
         atomic_write(out / "control.png", lambda p: plots.control_figure(result, p))
     else:

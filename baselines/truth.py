@@ -28,6 +28,7 @@ from rl_envs.solvers import (
     improper_states,
     policy_evaluation,
     policy_iteration,
+    reachable_states,
 )
 from rl_envs.text import format_grid, policy_symbols, symbol_grid
 
@@ -188,6 +189,12 @@ class TabularTruth:
             "improper_states": improper,
             "wrong_states": [int(s) for s in np.flatnonzero(live & ~agree)],
         }
+        # the states the greedy policy itself reaches from the start: where its values matter
+        on = reachable_states(m, greedy) & live
+        metrics.update(
+            states_on_policy=int(on.sum()),
+            policy_agreement_on_policy=float(agree[on].mean()) if on.any() else 1.0,
+        )
         chosen = np.zeros_like(sol.optimal_actions)
         chosen[np.arange(m.n_states), greedy] = True
         arrays: dict[str, NDArray] = {
@@ -236,6 +243,7 @@ class TabularTruth:
                 value_error_mean=float(np.abs(err).mean()),
                 value_error_signed_mean=float(err.mean()),
                 value_error_vs_optimal_max=float(np.abs(V_hat - sol.V)[live].max()),
+                value_error_on_policy_max=float(np.abs(V_hat - target)[on].max(initial=0.0)),
             )
             arrays.update(V_hat=V_hat)
         return Judgement(metrics=metrics, arrays=arrays)
@@ -279,6 +287,8 @@ class TabularTruth:
     def report(self, judgement: Judgement) -> str:
         """Text grids: exact vs learned values, then all optimal vs the learned greedy actions."""
         env, a = self.env, judgement.arrays
+        if env.layout is None:
+            return _start_table(self, judgement)
         if "evaluates" in a:
             return _side_by_side(
                 [
@@ -296,6 +306,30 @@ class TabularTruth:
             ("learned greedy", symbol_grid(policy_symbols(env, a["greedy_mask"]))),
         ]
         return _side_by_side(values) + "\n\n" + _side_by_side(policies)
+
+
+def _start_table(truth: TabularTruth, judgement: Judgement) -> str:
+    """For envs whose states are not cells of a grid: the most likely start state, its
+    exact and learned action values, and the counts behind the on-policy metrics."""
+    m, a, mt = truth.model, judgement.arrays, judgement.metrics
+    s = int(np.argmax(m.initial))
+    names = m.action_names or tuple(f"a{k}" for k in range(m.n_actions))
+    lines = [f"start state {s}:"]
+    if "evaluates" in a:
+        lines.append(f"  v_π = {a['V_pi'][s]:.6g}   V̂ = {a['V_hat'][s]:.6g}")
+        return "\n".join(lines)
+    lines.append(f"  {'action':<10} {'q* (exact)':>12} {'Q̂ (learned)':>12}")
+    for k in np.flatnonzero(m.action_mask[s]):
+        learned = f"{a['Q_hat'][s, k]:12.6g}" if "Q_hat" in a else f"{'':>12}"
+        mark = " *" if truth.solution.optimal_actions[s, k] else ""
+        mark += " <- greedy" if a["greedy"][s] == k else ""
+        lines.append(f"  {names[k]:<10} {truth.solution.Q[s, k]:12.6g} {learned}{mark}")
+    lines.append(
+        f"greedy policy: optimal in {mt['policy_agreement_on_policy']:.1%} of the "
+        f"{mt['states_on_policy']} non-terminal states it reaches "
+        f"({mt['policy_agreement']:.1%} of all {int((~m.terminal).sum())}); * = optimal"
+    )
+    return "\n".join(lines)
 
 
 def _evaluate(

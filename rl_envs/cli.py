@@ -366,7 +366,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--algo",
         default="dqn",
         help="dqn (default), ppo, a2c (Stable-Baselines3) or a tabular learner: mc, "
-        "mc-every-visit, mc-es, mc-control, td0, n-step-td, sarsa, q-learning, q-learning-f",
+        "mc-every-visit, mc-es, mc-control, td0, n-step-td, sarsa, q-learning, q-learning-f, "
+        "afterstate-td (tic-tac-toe)",
     )
     p.add_argument(
         "--timesteps",

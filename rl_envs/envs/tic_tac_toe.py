@@ -339,7 +339,13 @@ class TicTacToeEnv(TabularEnv):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
         if options is not None and "board" in options:
-            options = {**options, "state": self.state_of(options["board"])}
+            s = self.state_of(options["board"])
+            if self.model.terminal[s]:
+                raise ValueError(
+                    f"options['board'] is a final position (the game is over): "
+                    f"{np.ravel(options['board']).tolist()}; start from one with X to move"
+                )
+            options = {**options, "state": s}
         return super().reset(seed=seed, options=options)
 
     def render(self) -> str | NDArray[np.uint8] | None:

@@ -15,6 +15,7 @@ from rl_envs.solvers.tabular import (
     policy_iteration,
     policy_matrix,
     q_value_iteration,
+    reachable_states,
     value_iteration,
 )
 
@@ -37,5 +38,6 @@ __all__ = [
     "policy_iteration",
     "policy_matrix",
     "q_value_iteration",
+    "reachable_states",
     "value_iteration",
 ]

@@ -44,6 +44,7 @@ __all__ = [
     "policy_iteration",
     "policy_matrix",
     "q_value_iteration",
+    "reachable_states",
     "value_iteration",
 ]
 
@@ -198,6 +199,26 @@ def _solve_live(
     sub = P_pi[idx][:, idx]
     system = scipy.sparse.identity(n, format="csc") - gamma * sub.tocsc()
     return np.atleast_1d(scipy.sparse.linalg.spsolve(system, b))
+
+
+def reachable_states(model: TabularModel, policy: ArrayLike) -> NDArray[np.bool_]:
+    """``(S,)`` bool: the states that ``policy`` visits with positive probability from the
+    start distribution ``model.initial`` (the start states included).
+
+    On a model with one start state (tic-tac-toe, the 4x3 room) these are the states whose
+    values decide how well the policy does; elsewhere a learner may be wrong for free.
+    """
+    P_pi = model.policy_chain(policy_matrix(model, policy))
+    S = model.n_states
+    starts = np.flatnonzero(model.initial > 0)
+    rows, cols = P_pi.nonzero()
+    # edges of the chain, plus a virtual node S linked to every start state
+    src = np.concatenate([rows, np.full(starts.size, S)])
+    dst = np.concatenate([cols, starts])
+    graph = scipy.sparse.csr_array((np.ones(src.size), (src, dst)), shape=(S + 1, S + 1))
+    seen = np.zeros(S + 1, bool)
+    seen[scipy.sparse.csgraph.breadth_first_order(graph, S, return_predecessors=False)] = True
+    return seen[:S]
 
 
 def _raise_improper(states: NDArray[np.intp], who: str) -> None:

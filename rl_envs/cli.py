@@ -81,9 +81,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
             "iterations": sol.iterations,
             "seconds": seconds,
             "V": sol.V.tolist(),
-            "V_grid": [
-                [None if np.isnan(v) else v for v in row] for row in env.to_grid(sol.V).tolist()
-            ],
+            "V_grid": None
+            if env.layout is None
+            else [[None if np.isnan(v) else v for v in row] for row in env.to_grid(sol.V).tolist()],
             "Q": [[None if not np.isfinite(q) else q for q in row] for row in sol.Q.tolist()],
             "policy": sol.policy.tolist(),
             "optimal_actions": [[names[a] for a in np.flatnonzero(row)] for row in optimal],
@@ -97,6 +97,14 @@ def cmd_solve(args: argparse.Namespace) -> int:
         f"{args.env_id}  gamma={gamma}  {method}: {sol.iterations} iterations, "
         f"{seconds * 1e3:.2f} ms"
     )
+    if env.layout is None:  # states are not cells of a grid: the start state's actions
+        start = int(np.argmax(env.model.initial))
+        print(f"\nstart state {start} ({env.model.n_states} states), q* of its actions:")
+        for a in np.flatnonzero(env.model.action_mask[start]):
+            star = "  optimal" if optimal[start, a] else ""
+            print(f"  {names[a]:<10} {sol.Q[start, a]:.6g}{star}")
+        print(f"expected return from the start distribution: {env.model.initial @ sol.V:.6g}")
+        return 0
     print("\nV* (row 0 on top, # = wall)")
     print(format_grid(env.to_grid(sol.V)))
     print("\noptimal actions (all that tie; · = terminal)")

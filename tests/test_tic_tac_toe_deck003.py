@@ -320,3 +320,14 @@ def test_compare_runs_the_decks_learner(tmp_path, capsys):
     assert not (tmp_path / "values.png").exists()  # positions are not cells of a grid
     r = compare(ENV_ID, algo="afterstate-td", timesteps=2000, hyperparams={"epsilon": 0.2})
     assert r.curve[-1]["timesteps"] == 2000
+
+
+def test_solve_prints_the_first_move(capsys):
+    assert (
+        main(["solve", ENV_ID, "--kwarg", "opponent=epsilon-best", "--kwarg", "epsilon=0.1"]) == 0
+    )
+    text = capsys.readouterr().out
+    assert "cell 4     0.234755  optimal" in text
+    assert main(["solve", ENV_ID, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["V_grid"] is None and out["return"] == pytest.approx(191 / 192)

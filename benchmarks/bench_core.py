@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
+from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import policy_evaluation, policy_iteration, value_iteration
 
 
@@ -37,14 +38,22 @@ def steps_per_second(env_id: str, n: int = 20_000, repeats: int = 5) -> float:
 
 
 def naive_value_iteration(model: rl_envs.TabularModel, gamma: float, tol: float = 1e-10):
-    """The textbook pseudocode, synchronous, in plain Python: the baseline."""
+    """The textbook pseudocode, synchronous, in plain Python over each pair's successors
+    (lists of (t, p, r), as gymnasium's toy_text ``P`` tables hold them): the baseline."""
     S, A = model.n_states, model.n_actions
-    P, R, mask = model.P.tolist(), model.R.tolist(), model.action_mask.tolist()
+    mask = model.action_mask.tolist()
+    succ = [
+        [list(zip(*(x.tolist() for x in model.successors(s, a)), strict=True)) for a in range(A)]
+        for s in range(S)
+    ]
+    terminal = model.terminal.tolist()
     V = [0.0] * S
     while True:
         new = [
-            max(
-                sum(P[s][a][t] * (R[s][a][t] + gamma * V[t]) for t in range(S))
+            0.0
+            if terminal[s]
+            else max(
+                sum(p * (r + gamma * V[t]) for t, p, r in succ[s][a])
                 for a in range(A)
                 if mask[s][a]
             )
@@ -65,12 +74,14 @@ def main() -> None:
     print("env.step throughput (gym.make wrapper stack, random actions)")
     base = steps_per_second("FrozenLake-v1")
     print(f"  {'FrozenLake-v1 (baseline)':<28} {base:>10,.0f} steps/s   1.00x")
-    for env_id in rl_envs.ENV_IDS:
+    discrete = [i for i in rl_envs.ENV_IDS if hasattr(gym.make(i).action_space, "n")]
+    for env_id in discrete:
         rate = steps_per_second(env_id)
         print(f"  {env_id:<28} {rate:>10,.0f} steps/s   {rate / base:.2f}x")
 
     print("\nsolvers vs plain-Python value iteration (same model, same tolerance)")
-    for env_id in rl_envs.ENV_IDS:
+    tabular = [i for i in rl_envs.ENV_IDS if isinstance(gym.make(i).unwrapped, TabularEnv)]
+    for env_id in tabular:
         env = gym.make(env_id).unwrapped
         m, g = env.model, env.gamma
         uniform = m.action_mask / m.action_mask.sum(axis=1, keepdims=True)

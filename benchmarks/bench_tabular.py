@@ -50,7 +50,10 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     for env_id in args.envs:
         bare = bare_steps_per_second(env_id)
+        has_afterstates = hasattr(gym.make(env_id).unwrapped, "afterstate")
         for algo in args.algos:
+            if algo == "afterstate-td" and not has_afterstates:
+                continue  # the deck's tic-tac-toe learner needs afterstates
             hits, scores, errors, rates = 0, [], [], []
             for seed in args.seeds:
                 r = compare(env_id, algo=algo, seed=seed, timesteps=args.steps)

@@ -128,8 +128,8 @@ def test_cli_ppo_goes_through_compare(capsys):
 
 @pytest.mark.slow
 def test_shipped_ppo_learns_a_near_optimal_control_law():
-    # measured: seed 0, 150k steps, J*/J = 0.9968, within 1% from step 132,000 (20 s);
-    # seeds 1 and 2 give 0.9994 and 0.9656
+    # measured: seed 0, 200k steps, J*/J = 0.9995, within 1% from step 128,000 (25 s);
+    # seeds 1 and 2 give 0.9892 and 0.9942
     from baselines import compare
 
     result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", seed=0)

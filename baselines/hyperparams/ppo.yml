@@ -79,20 +79,21 @@ RLBasics/KArmedBandit-v0:
 # Deck 001's LQ system: the actor is linear (pi=[]), so its mean action *is* a control law
 # u = θ1 x + θ2 and is judged exactly; the critic needs a hidden layer for the quadratic V.
 # Costs reach 10^3 per step early on, so SB3's gradient clipping (max_grad_norm 0.5) stalls
-# the actor; it is switched off. Measured (J*/J, exact, 150k steps): seeds 0/1/2 =
-# 0.9968 / 0.9994 / 0.9656; the previous entry (100k, clipping on, log_std_init -1,
+# the actor; it is switched off. Measured (J*/J, exact, 200k steps): seeds 0/1/2 =
+# 0.9995 / 0.9892 / 0.9942; with batch 500, ent_coef 0.02 and 150k steps they were
+# 0.9968 / 0.9994 / 0.9656, and the entry before that (100k, clipping on, log_std_init -1,
 # clip 0.2, λ 0.95, 10 epochs) gave 0.9668 on seed 0.
 RLBasics/LinearQuadratic-v0:
-  n_timesteps: !!float 150000
+  n_timesteps: !!float 200000
   policy: 'MlpPolicy'
   gamma: 1.0
   n_envs: 8
   policy_kwargs: "dict(net_arch=dict(pi=[], vf=[64, 64]), log_std_init=0.0)"
   learning_rate: lin_0.03
   n_steps: 250
-  batch_size: 500
+  batch_size: 1000
   n_epochs: 20
   gae_lambda: 1.0
-  ent_coef: 0.02
+  ent_coef: 0.03
   clip_range: lin_0.3
   max_grad_norm: !!float 1e9

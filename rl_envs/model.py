@@ -7,6 +7,7 @@ and every exact solver in :mod:`rl_envs.solvers` reads one. Letters used through
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -96,7 +97,8 @@ def _on_pattern(P: Sparse, M: Sparse) -> NDArray[np.float64]:
 
 def _sparse_pair(P_in: Any, R_in: Any) -> tuple[Sparse, Sparse, int, int]:
     """Validate and copy a sparse ``(P, R)`` of shape ``(S·A, S)``; ``R`` is stored on
-    ``P``'s pattern (entries where ``P = 0`` do not matter and are dropped)."""
+    ``P``'s pattern (entries where ``P = 0`` do not matter and are dropped). Indices are
+    int32 when they fit (half the memory traffic of a sweep)."""
     if not scipy.sparse.issparse(R_in):
         raise ValueError("R must be sparse like P, of shape (S*A, S); got a dense R")
     P = _canonical(P_in, "P")
@@ -115,15 +117,25 @@ def _sparse_pair(P_in: Any, R_in: Any) -> tuple[Sparse, Sparse, int, int]:
         raise ValueError(
             f"R[{_pair(_row_ids(R)[i], A)}, {R.indices[i]}] = {R.data[i]} is not finite"
         )
-    P.eliminate_zeros()
-    sums = np.bincount(_row_ids(P), weights=P.data, minlength=P.shape[0])
+    same_pattern = np.array_equal(R.indptr, P.indptr) and np.array_equal(R.indices, P.indices)
+    reward = R.data if same_pattern else _on_pattern(P, R)
+    keep = P.data != 0.0
+    data, indices, rows, reward = P.data[keep], P.indices[keep], rows[keep], reward[keep]
+    sums = np.bincount(rows, weights=data, minlength=P.shape[0])
     bad = np.abs(sums - 1.0) > ROW_SUM_ATOL
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise ValueError(
             f"P[{_pair(row, A)}] sums to {float(sums[row]):.12g}, not 1 (tolerance {ROW_SUM_ATOL})"
         )
-    R = Sparse((_on_pattern(P, R), P.indices, P.indptr), shape=P.shape)
+    counts = np.bincount(rows, minlength=P.shape[0])
+    small = max(P.shape[0], data.size) < 2**31 - 1
+    idx_type = np.int32 if small else np.int64
+    indptr = np.zeros(P.shape[0] + 1, idx_type)
+    np.cumsum(counts, out=indptr[1:])
+    indices = indices.astype(idx_type)
+    P = Sparse((data, indices, indptr), shape=P.shape)
+    R = Sparse((reward, indices, indptr), shape=P.shape)
     for arr in (P.data, P.indices, P.indptr, R.data):
         arr.setflags(write=False)
     return P, R, S, A
@@ -303,6 +315,11 @@ class TabularModel:
             raise ValueError(f"pi must have shape ({S}, {A}), got {pi.shape}")
         if not self.is_sparse:
             return np.einsum("sat,sa->st", self.P, pi)
+        choice = np.argmax(pi, axis=1)
+        if np.all((pi[np.arange(S), choice] == 1.0) | self.terminal):
+            # deterministic (terminal rows are the same self-loop for every action): a row
+            # selection, far cheaper than the weighted sum
+            return Sparse(self.P[np.arange(S) * A + choice])
         weights = Sparse(
             (pi.ravel(), (np.repeat(np.arange(S), A), np.arange(S * A))), shape=(S, S * A)
         )
@@ -329,6 +346,26 @@ class TabularModel:
         indptr, nxt, prob, rew = self._flat  # type: ignore[attr-defined]
         row = slice(indptr[s * self.n_actions + a], indptr[s * self.n_actions + a + 1])
         return nxt[row], prob[row], rew[row]
+
+    def _row_blocks(self, n: int) -> list[tuple[int, int, Sparse]]:
+        """``n`` row blocks ``(first state, end state, P rows of those states)`` of a sparse
+        model, views of its arrays, cut where the numbers of transitions balance."""
+        cache = self.__dict__.setdefault("_blocks", {})
+        if n not in cache:
+            S, A = self.n_states, self.n_actions
+            indptr = self.P.indptr
+            cuts = np.searchsorted(indptr[::A], np.linspace(0, indptr[-1], n + 1)[1:-1])
+            bounds = [0, *sorted({int(c) for c in cuts} - {0, S}), S]
+            blocks = []
+            for lo, hi in itertools.pairwise(bounds):
+                i0, i1 = indptr[lo * A], indptr[hi * A]
+                ptr = indptr[lo * A : hi * A + 1] - i0
+                M = Sparse(
+                    (self.P.data[i0:i1], self.P.indices[i0:i1], ptr), shape=((hi - lo) * A, S)
+                )
+                blocks.append((lo, hi, M))
+            cache[n] = blocks
+        return cache[n]
 
     def to_sparse(self) -> TabularModel:
         """The same model with a sparse ``P`` and ``R`` (``self`` if already sparse)."""
@@ -439,6 +476,8 @@ class TabularModel:
         if len({c.size for c in cols}) != 1:
             sizes = [c.size for c in cols]
             raise ValueError(f"s, a, t, prob, reward must have equal lengths, got {sizes}")
+        if cols[0].size == 0:
+            raise ValueError("s, a, t, prob, reward are empty: a model needs its transitions")
         s_, a_, t_ = (c.astype(np.int64) for c in cols[:3])
         p_, r_ = (c.astype(np.float64) for c in cols[3:])
         for name, idx, n in (("s", s_, S), ("a", a_, A), ("t", t_, S)):
@@ -451,11 +490,20 @@ class TabularModel:
             i = int(np.flatnonzero(neg)[0])
             raise ValueError(f"prob[{i}] = {p_[i]} is not a probability")
         shape = (S * A, S)
-        rows = s_ * A + a_
-        P = _canonical(Sparse((p_, (rows, t_)), shape=shape), "P")
-        mass = _canonical(Sparse((p_ * r_, (rows, t_)), shape=shape), "R")
-        P.eliminate_zeros()
-        R = Sparse((_on_pattern(P, mass) / P.data, P.indices, P.indptr), shape=shape)
+        # one stable sort by (row, successor); repeats are merged by summing over runs
+        key = (s_ * A + a_) * S + t_
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+        first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+        prob_sum = np.add.reduceat(p_[order], first)
+        mass = np.add.reduceat((p_ * r_)[order], first)
+        key, keep = key[first], prob_sum > 0
+        key, prob_sum, mass = key[keep], prob_sum[keep], mass[keep]
+        counts = np.bincount(key // S, minlength=S * A)
+        indptr = np.zeros(S * A + 1, np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        P = Sparse((prob_sum, key % S, indptr), shape=shape)
+        R = Sparse((mass / prob_sum, key % S, indptr), shape=shape)
         if sparse is None:
             sparse = 2 * S * A * S * 8 > DENSE_AUTO_BYTES
         if not sparse:

@@ -54,7 +54,10 @@ def test_a_wall_only_room_has_no_states():
         gym.make("RLBasics/CliffRoom-v0", desc=["##", "##"])
 
 
-def test_a_room_too_big_for_a_dense_model_is_refused_before_allocating():
+def test_a_room_too_big_for_a_dense_model_is_built_sparse():
+    # 6,400 cells: a dense (S, A, S) P and R would take 2.4 GiB; sparse, 25,600 transitions
     desc = ["S" + "." * 79] + ["." * 80] * 78 + ["." * 79 + "G"]
-    with pytest.raises(ValueError, match="6400 free cells: its dense model would need"):
-        gym.make("RLBasics/CliffRoom-v0", desc=desc)
+    m = gym.make("RLBasics/CliffRoom-v0", desc=desc).unwrapped.model
+    assert m.is_sparse and m.nnz == 6400 * 4
+    small = gym.make("RLBasics/CliffRoom-v0").unwrapped.model
+    assert not small.is_sparse

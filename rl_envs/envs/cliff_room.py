@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from rl_envs.envs.base import TabularEnv, check_reward
-from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
+from rl_envs.envs.grid import ARROWS, GridLayout
 from rl_envs.model import TabularModel
 
 #: A reconstruction of the deck's lost figure; see :class:`CliffRoomEnv`.
@@ -44,16 +44,11 @@ def cliff_room_model(
         )
     nxt, _ = layout.moves()
     cost = np.where(layout.chars == "R", red_reward, step_reward)
-    P, R = layout.dense_arrays()
     s_idx, a_idx = np.indices(nxt.shape)
-    P[s_idx, a_idx, nxt] = 1.0
-    R[s_idx, a_idx, nxt] = cost[nxt]
-    terminal = layout.chars == "G"
-    P[terminal] = 0.0
-    P[terminal, :, terminal] = 1.0
-    R[terminal] = 0.0
     initial = (layout.chars == "S").astype(float)
-    return TabularModel(P=P, R=R, terminal=terminal, initial=initial, action_names=ACTION_NAMES)
+    return layout.model(
+        s_idx, a_idx, nxt, 1.0, cost[nxt], terminal=layout.chars == "G", initial=initial
+    )
 
 
 class CliffRoomEnv(TabularEnv):

@@ -13,14 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.model import TabularModel
+
 WALL = "#"
 #: Grid actions, clockwise from up (gymnasium's CliffWalking order).
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 ACTION_NAMES = ("up", "right", "down", "left")
 ARROWS = "↑→↓←"
 _STEP = np.array([(-1, 0), (0, 1), (1, 0), (0, -1)])
-#: Largest dense P plus R a grid builder will allocate (bytes).
-DENSE_LIMIT_BYTES = 2 * 2**30
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,7 +51,7 @@ class GridLayout:
             raise ValueError(
                 f"{name} must be rectangular with non-empty rows; row lengths {lengths}"
             )
-        grid = np.array([list(row) for row in rows])
+        grid = np.array(rows).view("U1").reshape(len(rows), width)
         unknown = sorted(set("".join(rows)) - set(allowed))
         if unknown:
             raise ValueError(
@@ -80,35 +80,52 @@ class GridLayout:
     def moves(self) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
         """``(next, bumped)``, each ``(S, 4)``: the cell each action leads to, and whether the
         move hit the border or a wall (the agent then stays where it is)."""
-        target = self.cells[:, None, :] + _STEP[None, :, :]  # (S, 4, 2)
         rows, cols = self.shape
-        inside = (
-            (target[..., 0] >= 0)
-            & (target[..., 0] < rows)
-            & (target[..., 1] >= 0)
-            & (target[..., 1] < cols)
-        )
-        nxt = np.full(inside.shape, -1, dtype=np.int64)
-        nxt[inside] = self.state_of[target[inside][:, 0], target[inside][:, 1]]
+        r = self.cells[:, 0, None] + _STEP[None, :, 0]  # (S, 4)
+        c = self.cells[:, 1, None] + _STEP[None, :, 1]
+        inside = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+        nxt = np.where(inside, self.state_of.ravel()[np.where(inside, r * cols + c, 0)], -1)
         bumped = nxt < 0
         stay = np.broadcast_to(np.arange(self.n_states)[:, None], nxt.shape)
         return np.where(bumped, stay, nxt), bumped
 
-    def dense_arrays(self, n_actions: int = 4) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Zeroed ``(P, R)`` of shape ``(S, A, S)`` for this room.
+    def model(
+        self,
+        s: NDArray[np.int64],
+        a: NDArray[np.int64],
+        t: NDArray[np.int64],
+        p: ArrayLike,
+        r: ArrayLike,
+        *,
+        terminal: NDArray[np.bool_],
+        initial: NDArray[np.float64],
+        n_actions: int = 4,
+    ) -> TabularModel:
+        """The room's :class:`TabularModel` from its transitions ``(s, a, t, p, r)``.
 
-        Models are dense for now, so their size grows as S²: a room whose P and R would
-        exceed :data:`DENSE_LIMIT_BYTES` (about 5,800 free cells) is refused with a clear
-        error instead of exhausting memory.
+        Transitions out of terminal states are dropped and replaced by the absorbing,
+        reward-free rows the model requires. Storage is dense for small rooms and sparse
+        for large ones (:meth:`TabularModel.from_transitions`), so a 1000x1000 room costs
+        memory in proportion to its transitions, not to S².
         """
-        S = self.n_states
-        need = 2 * S * n_actions * S * 8
-        if need > DENSE_LIMIT_BYTES:
-            raise ValueError(
-                f"desc has {S} free cells: its dense model would need {need / 2**30:.1f} GiB "
-                f"(limit {DENSE_LIMIT_BYTES / 2**30:.0f} GiB, about 5,800 cells)"
-            )
-        return np.zeros((S, n_actions, S)), np.zeros((S, n_actions, S))
+        shape = np.shape(s)
+        s, a, t = (np.asarray(x, np.int64).ravel() for x in (s, a, t))
+        p, r = (np.broadcast_to(np.asarray(x, np.float64), shape).ravel() for x in (p, r))
+        keep = ~terminal[s]
+        ends = np.repeat(np.flatnonzero(terminal), n_actions)
+        acts = np.tile(np.arange(n_actions), int(terminal.sum()))
+        return TabularModel.from_transitions(
+            self.n_states,
+            n_actions,
+            np.concatenate([s[keep], ends]),
+            np.concatenate([a[keep], acts]),
+            np.concatenate([t[keep], ends]),
+            np.concatenate([p[keep], np.ones(ends.size)]),
+            np.concatenate([r[keep], np.zeros(ends.size)]),
+            terminal=terminal,
+            initial=initial,
+            action_names=ACTION_NAMES if n_actions == 4 else None,
+        )
 
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` ``(S,)`` as the picture: row 0 on top, NaN on walls."""

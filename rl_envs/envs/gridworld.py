@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from rl_envs.envs.base import TabularEnv, check_reward
-from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
+from rl_envs.envs.grid import ARROWS, GridLayout
 from rl_envs.model import TabularModel
 
 #: Example 3.5: A in row 0, col 1 jumps to A' (``a``) in row 4; B in col 3 to B' (``b``) in row 2.
@@ -52,12 +52,9 @@ def gridworld_model(
         for s, t in zip(layout.states_with(src), layout.states_with(dst), strict=True):
             nxt[s] = t
             rew[s] = float(value)
-    P, R = layout.dense_arrays()
     s_idx, a_idx = np.indices(nxt.shape)
-    P[s_idx, a_idx, nxt] = 1.0
-    R[s_idx, a_idx, nxt] = rew
-    return TabularModel(
-        P=P, R=R, terminal=np.zeros(S, bool), initial=np.full(S, 1.0 / S), action_names=ACTION_NAMES
+    return layout.model(
+        s_idx, a_idx, nxt, 1.0, rew, terminal=np.zeros(S, bool), initial=np.full(S, 1.0 / S)
     )
 
 

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from rl_envs.envs.base import TabularEnv, check_range, check_reward
-from rl_envs.envs.grid import ACTION_NAMES, ARROWS, GridLayout
+from rl_envs.envs.grid import ARROWS, GridLayout
 from rl_envs.model import TabularModel
 
 #: Figure 17.1: wall at (row 1, col 1), +1 at (0, 3), -1 at (1, 3), start at (2, 0).
@@ -48,22 +48,26 @@ def robot_room_model(
         raise ValueError("desc must have at least one terminal cell '+' or '-'")
     S = layout.n_states
     nxt, _ = layout.moves()
-    P, R = layout.dense_arrays()
     s_idx, a_idx = np.indices(nxt.shape)
     p_side = (1.0 - p_intended) / 2.0
-    for turn, p in ((0, p_intended), (1, p_side), (-1, p_side)):
-        # np.add.at: two slips may land on the same cell (both into walls: stay)
-        np.add.at(P, (s_idx, a_idx, nxt[:, (np.arange(4) + turn) % 4]), p)
     bonus = np.zeros(S)
     bonus[layout.states_with("+")] = goal_reward
     bonus[layout.states_with("-")] = pit_reward
-    R[...] = step_reward + bonus  # paid on every transition into t
-    terminal = np.isin(layout.chars, ["+", "-"])
-    P[terminal] = 0.0
-    P[terminal, :, terminal] = 1.0  # absorbing with zero reward
-    R[terminal] = 0.0
-    initial = (layout.chars == "S").astype(float)
-    return TabularModel(P=P, R=R, terminal=terminal, initial=initial, action_names=ACTION_NAMES)
+    parts = []
+    for turn, p in ((0, p_intended), (1, p_side), (-1, p_side)):
+        # two slips may land on the same cell (both into walls: stay); the model adds them
+        t = nxt[:, (np.arange(4) + turn) % 4]
+        parts.append((s_idx, a_idx, t, np.full(t.shape, p), step_reward + bonus[t]))
+    s_, a_, t_, p_, r_ = (np.concatenate([part[k].ravel() for part in parts]) for k in range(5))
+    return layout.model(
+        s_,
+        a_,
+        t_,
+        p_,
+        r_,
+        terminal=np.isin(layout.chars, ["+", "-"]),
+        initial=(layout.chars == "S").astype(float),
+    )
 
 
 class RobotRoomEnv(TabularEnv):

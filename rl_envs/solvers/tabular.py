@@ -20,7 +20,9 @@ a singular solve or iterating forever.
 
 from __future__ import annotations
 
+import os
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,14 +189,56 @@ def _chain(model: TabularModel, policy: NDArray[np.int64]) -> NDArray[np.float64
     return model.policy_chain(pi)
 
 
+#: Sparse Bellman systems with more unknowns than this are solved iteratively (see
+#: :func:`_solve_large`; sparse LU if that does not get there), smaller ones by sparse LU.
+DIRECT_SOLVE_MAX = 50_000
+
+
+def _solve_large(
+    P_pi: Sparse, live: NDArray[np.bool_], gamma: float, b: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """``(I - γ P_π) x = b`` on a large sparse chain without factorising it (a sparse LU of a
+    10^6-state grid takes ~20 s): all S unknowns, terminal rows zeroed (their x is 0).
+
+    First the fixed-point iteration ``x ← b + γ P_π x``, one product per sweep, until a sweep
+    changes x by at most 1e-13 of its largest entry (for γ < 1 the error is then at most
+    γ/(1−γ) times that; for a proper policy under γ = 1 the iteration converges too, and a
+    deterministic one reaches its fixed point exactly). If that takes over 2,000 sweeps,
+    GMRES from there to a relative residual of 1e-12. ``None`` if neither gets there (the
+    caller factorises)."""
+    S = live.size
+    keep = np.repeat(live, np.diff(P_pi.indptr)).astype(np.float64)
+    M = Sparse((P_pi.data * keep, P_pi.indices, P_pi.indptr), shape=P_pi.shape)
+    rhs = np.zeros(S)
+    rhs[live] = b
+    x = rhs.copy()
+    for _ in range(2000):
+        x_new = M @ x
+        x_new *= gamma
+        x_new += rhs
+        change = np.max(np.abs(x_new - x))
+        x = x_new
+        if change <= 1e-13 * max(1.0, np.max(np.abs(x))):
+            return x[live]
+    system = scipy.sparse.identity(S, format="csr") - gamma * M
+    x, info = scipy.sparse.linalg.gmres(system, rhs, x0=x, rtol=1e-12, atol=0.0, restart=50)
+    if info == 0 and np.abs(system @ x - rhs).max() <= 1e-9 * max(1.0, np.abs(b).max()):
+        return x[live]
+    return None
+
+
 def _solve_live(
     P_pi: NDArray[np.float64] | Sparse, live: NDArray[np.bool_], gamma: float, b: NDArray
 ) -> NDArray[np.float64]:
     """Solve ``(I - γ P_π[live, live]) x = b``: LU for a dense chain, sparse LU for a
-    sparse one."""
+    small sparse one, iteratively for a large one."""
     n = int(live.sum())
     if isinstance(P_pi, np.ndarray):
         return scipy.linalg.solve(np.eye(n) - gamma * P_pi[np.ix_(live, live)], b)
+    if n > DIRECT_SOLVE_MAX:
+        x = _solve_large(P_pi, live, gamma, b)
+        if x is not None:
+            return x
     idx = np.flatnonzero(live)
     sub = P_pi[idx][:, idx]
     system = scipy.sparse.identity(n, format="csc") - gamma * sub.tocsc()
@@ -270,6 +314,69 @@ def _backup(
     return masked_reward + gamma * model.expect_next(V)
 
 
+def _row_max(Q: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    """``out = Q.max(axis=1)`` for a short last axis, a column at a time (numpy's reduction
+    over an axis of length 4 is several times slower than 3 element-wise maxima)."""
+    np.copyto(out, Q[:, 0])
+    for a in range(1, Q.shape[1]):
+        np.maximum(out, Q[:, a], out=out)
+
+
+def _greedy_backup(
+    model: TabularModel,
+    V: NDArray[np.float64],
+    gamma: float,
+    masked_reward: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> float:
+    """``out = max_a [r + γ P V]`` (one value-iteration sweep); returns ``max |out − V|``.
+
+    A large sparse model is swept in row blocks, one per thread: scipy's sparse product and
+    numpy's element-wise loops release the GIL, so the blocks run in parallel."""
+    A = model.n_actions
+
+    def sweep(lo: int, hi: int, M: Sparse | None) -> float:
+        if M is None:
+            q = _backup(model, V, gamma, masked_reward)
+        else:
+            q = M @ V
+            q *= gamma
+            q = q.reshape(hi - lo, A)
+            q += masked_reward[lo:hi]
+        o = out[lo:hi]
+        _row_max(q, o)
+        return float(np.max(np.abs(o - V[lo:hi]), initial=0.0))
+
+    blocks = _parallel_blocks(model)
+    if blocks is None:
+        return sweep(0, model.n_states, None)
+    return max(_pool().map(lambda block: sweep(*block), blocks))
+
+
+#: A sparse model with at least this many transitions is swept in parallel row blocks.
+PARALLEL_MIN_NNZ = 1_000_000
+_POOL: tuple[int, ThreadPoolExecutor] | None = None
+
+
+def _threads() -> int:
+    affinity = getattr(os, "sched_getaffinity", None)
+    return max(1, min(8, len(affinity(0)) if affinity else (os.cpu_count() or 1)))
+
+
+def _pool() -> ThreadPoolExecutor:
+    """One pool per process (a pool inherited through fork has no threads)."""
+    global _POOL
+    if _POOL is None or _POOL[0] != os.getpid():
+        _POOL = (os.getpid(), ThreadPoolExecutor(_threads(), thread_name_prefix="rl_envs-sweep"))
+    return _POOL[1]
+
+
+def _parallel_blocks(model: TabularModel) -> list[tuple[int, int, Sparse]] | None:
+    if not model.is_sparse or model.nnz < PARALLEL_MIN_NNZ or _threads() < 2:
+        return None
+    return model._row_blocks(_threads())
+
+
 def _masked_reward(model: TabularModel) -> NDArray[np.float64]:
     r = np.where(model.action_mask, model.reward, -np.inf)
     r[model.terminal] = 0.0  # terminal rows: value 0 whatever the mask says
@@ -290,7 +397,10 @@ def policy_evaluation(
     """State values ``v_π`` of ``policy`` (``(S,)`` actions or ``(S, A)`` probabilities).
 
     ``method="exact"`` solves the linear Bellman system ``(I - γ P_π) v = r_π`` on the
-    non-terminal states (terminal values are 0). ``method="iterative"`` repeats the
+    non-terminal states (terminal values are 0): by LU for dense and small sparse models;
+    for sparse models with more than :data:`DIRECT_SOLVE_MAX` non-terminal states by
+    iteration to a relative accuracy of about 1e-12 (a sparse LU of a 10^6-state grid
+    would take ~20 s; see :func:`_solve_large`). ``method="iterative"`` repeats the
     synchronous backup ``v ← r_π + γ P_π v`` from ``v = 0`` until the largest change is
     below ``theta`` (Sutton & Barto, section 4.1), raising :class:`ConvergenceError` after
     ``max_iterations`` sweeps.
@@ -401,11 +511,10 @@ def value_iteration(
     if not np.isfinite(V).all():
         raise ValueError("V0 must be finite")
     V[model.terminal] = 0.0
+    V_new = np.empty_like(V)
     for k in range(1, max_iterations + 1):
-        Q = _backup(model, V, gamma, r)
-        V_new = Q.max(axis=1)
-        delta = np.max(np.abs(V_new - V))
-        V = V_new
+        delta = _greedy_backup(model, V, gamma, r, V_new)
+        V, V_new = V_new, V
         if delta < tol:
             return _finish(model, _backup(model, V, gamma, r), gamma, k, exact=exact)
     hint = (

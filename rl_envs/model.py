@@ -19,8 +19,9 @@ from numpy.typing import ArrayLike, NDArray
 #: Rows of ``P`` must sum to one within this tolerance.
 ROW_SUM_ATOL = 1e-9
 #: :meth:`TabularModel.from_transitions` builds a dense model when its ``P`` and ``R``
-#: together take at most this many bytes, and a sparse one otherwise.
-DENSE_AUTO_BYTES = 64 * 2**20
+#: together take at most this many bytes (a 4-action room of up to 256 cells), and a
+#: sparse one otherwise: a dense sweep costs S²·A, a sparse one the number of transitions.
+DENSE_AUTO_BYTES = 4 * 2**20
 
 Sparse = scipy.sparse.csr_array
 

@@ -26,8 +26,22 @@ _ENVS: dict[str, tuple[str, int | None]] = {
 ENV_IDS: tuple[str, ...] = tuple(_ENVS)
 
 
+#: id -> the batched vector env ``gymnasium.make_vec(..., vectorization_mode=
+#: "vector_entry_point")`` builds (:mod:`rl_envs.vector`); the LQ system has none.
+_VECTOR = {
+    env_id: f"rl_envs.vector:{entry.split(':')[1].replace('Env', 'VectorEnv')}"
+    for env_id, (entry, _) in _ENVS.items()
+    if "LinearQuadratic" not in env_id
+}
+
+
 def register_envs() -> None:
     """Register every ``RLBasics/`` environment; safe to call any number of times."""
     for env_id, (entry_point, max_steps) in _ENVS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+            gym.register(
+                id=env_id,
+                entry_point=entry_point,
+                vector_entry_point=_VECTOR.get(env_id),
+                max_episode_steps=max_steps,
+            )

@@ -109,13 +109,18 @@ class TabularEnv(gym.Env[int, int]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
         super().reset(seed=seed)
-        start = None if options is None else options.get("state")
+        start = self.start_state(options)
         if start is not None:  # exploring starts (Monte Carlo ES) begin anywhere
-            self.s = check_state(start, self.model)
+            self.s = start
             return self.s, self._info(1.0)
         i = int(np.searchsorted(self._init_cdf, self.np_random.random(), side="right"))
         self.s = int(self._init_states[i])
         return self.s, self._info(float(self.model.initial[self.s]))
+
+    def start_state(self, options: dict[str, Any] | None) -> int | None:
+        """The state ``reset(options=...)`` asks for (validated), or None to sample one."""
+        start = None if options is None else options.get("state")
+        return None if start is None else check_state(start, self.model)
 
     def _info(self, prob: float) -> dict[str, Any]:
         if self._masked:

@@ -335,9 +335,8 @@ class TicTacToeEnv(TabularEnv):
         return code + CROSS * int(POW3[a])
 
     # ------------------------------------------------------------------ gymnasium API
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[int, dict[str, Any]]:
+    def start_state(self, options: dict[str, Any] | None) -> int | None:
+        """``options={"board": b}`` starts from a board, ``{"state": s}`` from a state."""
         if options is not None and "board" in options:
             s = self.state_of(options["board"])
             if self.model.terminal[s]:
@@ -345,8 +344,8 @@ class TicTacToeEnv(TabularEnv):
                     f"options['board'] is a final position (the game is over): "
                     f"{np.ravel(options['board']).tolist()}; start from one with X to move"
                 )
-            options = {**options, "state": s}
-        return super().reset(seed=seed, options=options)
+            return s
+        return super().start_state(options)
 
     def render(self) -> str | NDArray[np.uint8] | None:
         if self.render_mode == "ansi":

@@ -1,0 +1,54 @@
+"""The batched vector envs against gymnasium's SyncVectorEnv over the same env.
+
+    python benchmarks/bench_vector.py
+
+Env-steps per second (copies × vector steps / seconds, random actions drawn beforehand),
+both made by ``gymnasium.make_vec`` in this process: ``vectorization_mode="sync"`` (a
+Python loop over ``gym.make`` copies, the baseline) and ``"vector_entry_point"`` (ours).
+Both return the same numbers for the same seeds (``tests/test_vector.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import rl_envs
+
+
+def env_steps_per_second(env_id: str, n: int, mode: str, seconds: float = 1.0) -> float:
+    envs = gym.make_vec(env_id, num_envs=n, vectorization_mode=mode)
+    envs.reset(seed=0)
+    k = int(envs.single_action_space.n)
+    actions = np.random.default_rng(0).integers(0, k, (512, n))
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for a in actions[: max(1, 4096 // n)]:
+            envs.step(a)
+            steps += 1
+    rate = steps * n / (time.perf_counter() - start)
+    envs.close()
+    return rate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--copies", type=int, nargs="+", default=[8, 64, 256])
+    vectorised = [i for i in rl_envs.ENV_IDS if gym.spec(i).vector_entry_point is not None]
+    parser.add_argument("--envs", nargs="+", default=vectorised)
+    args = parser.parse_args()
+    print("| env | copies | SyncVectorEnv env-steps/s | ours env-steps/s | ratio |")
+    print("|---|---|---|---|---|")
+    for env_id in args.envs:
+        for n in args.copies:
+            sync = env_steps_per_second(env_id, n, "sync")
+            ours = env_steps_per_second(env_id, n, "vector_entry_point")
+            name = env_id.split("/")[1]
+            print(f"| {name} | {n} | {sync:,.0f} | {ours:,.0f} | {ours / sync:.1f}x |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,600 @@
+"""Native batched vector envs: ``num_envs`` copies of an env stepped with array operations.
+
+Registered as every tabular env's and the bandit's ``vector_entry_point``::
+
+    envs = gymnasium.make_vec("RLBasics/GridWorld-v0", num_envs=64,
+                              vectorization_mode="vector_entry_point")
+
+They follow :class:`gymnasium.vector.SyncVectorEnv` exactly: copy ``i`` of ``reset(seed=n)``
+is seeded with ``n + i``, each copy draws its random numbers from its own generator in the
+same order as the single env does, the time limit of the registration truncates, and
+autoreset follows ``metadata["autoreset_mode"]`` (``NEXT_STEP`` by default; ``SAME_STEP``
+and ``DISABLED`` through the ``autoreset_mode`` keyword). So for the same seeds and actions
+they return what ``make_vec(..., vectorization_mode="sync")`` returns, observations,
+rewards, flags and infos alike (the tests check it step by step), only faster: the
+per-copy work is a few numpy gathers instead of a Python call per copy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium.error import InvalidAction, ResetNeeded
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from rl_envs.envs.bandit import KArmedBanditEnv
+from rl_envs.envs.base import TabularEnv
+from rl_envs.envs.cliff_room import CliffRoomEnv
+from rl_envs.envs.gridworld import GridWorldEnv
+from rl_envs.envs.recycling_robot import RecyclingRobotEnv
+from rl_envs.envs.robot_room import RobotRoomEnv
+from rl_envs.envs.three_state_mdp import ThreeStateMDPEnv
+from rl_envs.envs.tic_tac_toe import TicTacToeEnv
+
+__all__ = [
+    "CliffRoomVectorEnv",
+    "GridWorldVectorEnv",
+    "KArmedBanditVectorEnv",
+    "RecyclingRobotVectorEnv",
+    "RobotRoomVectorEnv",
+    "TabularVectorEnv",
+    "ThreeStateMDPVectorEnv",
+    "TicTacToeVectorEnv",
+]
+
+
+class _Streams:
+    """One random stream per copy, drawn in blocks: ``take(rows, n)`` gives each copy in
+    ``rows`` its next ``n`` numbers, exactly those ``n`` scalar calls of its own generator
+    would return (numpy's generators produce the same stream in blocks as one at a time).
+
+    While every copy has used its block equally far (the usual case: one draw per copy per
+    step), ``common`` is that position and :meth:`take_one_each` is a column view."""
+
+    def __init__(self, n: int, draw: Callable[[np.random.Generator, int], NDArray], block: int):
+        self.draw = draw
+        self.block = block
+        self.generators: list[np.random.Generator | None] = [None] * n
+        self.buffer = np.zeros((n, block))
+        self.pos = np.full(n, block)
+        self.common: int | None = block
+
+    def _split(self) -> None:
+        if self.common is not None:
+            self.pos[:] = self.common
+            self.common = None
+
+    def seed(self, i: int, seed: int | None) -> None:
+        """What ``Env.reset(seed=...)`` does to ``np_random``: reseed when a seed is given
+        or the copy has no generator yet; the copy's unused block is dropped."""
+        if seed is not None or self.generators[i] is None:
+            self._split()
+            self.generators[i] = seeding.np_random(seed)[0]
+            self.pos[i] = self.block
+
+    def _refill(self, i: int, start: int) -> None:
+        tail = self.buffer[i, start:].copy()  # keep the unused tail, then fresh draws
+        gen = self.generators[i]
+        if gen is None:
+            raise ResetNeeded("call reset() before step()")
+        self.buffer[i, : tail.size] = tail
+        self.buffer[i, tail.size :] = self.draw(gen, self.block - tail.size)
+
+    def take_one_each(self) -> NDArray[np.float64]:
+        """The next number of every copy, ``(n,)``."""
+        c = self.common
+        if c is None:
+            return self.take(np.arange(len(self.generators)), 1)[:, 0]
+        if c == self.block:
+            for i in range(len(self.generators)):
+                self._refill(i, self.block)
+            c = 0
+        self.common = c + 1
+        return self.buffer[:, c]
+
+    def take(self, rows: NDArray[np.intp], n: int) -> NDArray[np.float64]:
+        self._split()
+        for i in rows[self.pos[rows] + n > self.block]:
+            self._refill(i, self.pos[i])
+            self.pos[i] = 0
+        start = self.pos[rows]
+        self.pos[rows] += n
+        out = (
+            self.buffer[rows, start][:, None]
+            if n == 1
+            else self.buffer[rows[:, None], start[:, None] + np.arange(n)]
+        )
+        if (self.pos == self.pos[0]).all():
+            self.common = int(self.pos[0])
+        return out
+
+
+def _seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(n)]
+    seeds = list(seed)
+    if len(seeds) != n:
+        raise ValueError(f"seed must be an int, None or a list of {n} seeds, got {len(seeds)}")
+    return seeds
+
+
+def _reset_rows(options: dict[str, Any] | None, n: int) -> tuple[NDArray[np.intp], dict | None]:
+    """The copies a reset applies to (``options["reset_mask"]``, as SyncVectorEnv checks
+    it) and the options left for each copy."""
+    if options is None or "reset_mask" not in options:
+        return np.arange(n), options
+    options = dict(options)
+    mask = options.pop("reset_mask")
+    if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+        raise ValueError(f"options['reset_mask'] must be a numpy bool array of shape ({n},)")
+    if not mask.any():
+        raise ValueError("options['reset_mask'] must select at least one copy")
+    return np.flatnonzero(mask), options
+
+
+def _check_actions(actions: Any, n: int, k: int) -> NDArray[np.int64]:
+    a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
+    if a.shape != (n,) or a.dtype.kind not in "iu":
+        raise InvalidAction(f"actions must be {n} integers in 0..{k - 1}, got {actions!r}")
+    a = a.astype(np.int64, copy=False)
+    if (a.view(np.uint64) >= k).any():  # negative actions wrap around to huge ones
+        i = int(np.flatnonzero((a < 0) | (a >= k))[0])
+        raise InvalidAction(f"actions[{i}] = {a[i]} is not in 0..{k - 1}")
+    return a
+
+
+class _BatchedEnv(VectorEnv):
+    """What the tabular and the bandit vector envs share: spaces, seeding, autoreset."""
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": ["ansi", "rgb_array"],
+    }
+
+    def _setup(
+        self,
+        single: Any,
+        num_envs: int,
+        max_episode_steps: int | None,
+        autoreset_mode: AutoresetMode | str,
+        draw: Callable[[np.random.Generator, int], NDArray],
+    ) -> None:
+        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if max_episode_steps is not None and (
+            int(max_episode_steps) != max_episode_steps or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
+            )
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            allowed = [m.value for m in AutoresetMode]
+            raise ValueError(
+                f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}"
+            ) from None
+        self.num_envs = int(num_envs)
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.render_mode = single.render_mode
+        self.single = single
+        self.single_observation_space = single.observation_space
+        self.single_action_space = single.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.streams = _Streams(self.num_envs, draw, block=256)
+        self.elapsed = np.zeros(self.num_envs, np.int64)
+        self.needs_reset = np.zeros(self.num_envs, bool)  # NEXT_STEP: reset on the next step
+        self.done = np.ones(self.num_envs, bool)  # DISABLED: must be reset before a step
+        self.ever_reset = False
+
+    @property
+    def autoreset_mode(self) -> AutoresetMode:
+        return self.metadata["autoreset_mode"]
+
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[NDArray, dict[str, Any]]:
+        rows, options = _reset_rows(options, self.num_envs)
+        self.ever_reset = True
+        seeds = _seeds(seed, self.num_envs)
+        for i in rows:
+            self.streams.seed(int(i), seeds[i])
+        info = self._reset(rows, options)
+        self.elapsed[rows] = 0
+        self.needs_reset[rows] = False
+        self.done[rows] = False
+        return self._observation(), _masked(info, rows, self.num_envs)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[NDArray, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+        if not self.ever_reset:
+            raise ResetNeeded("call reset() before step()")
+        a = _check_actions(actions, self.num_envs, int(self.single_action_space.n))
+        n = self.num_envs
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self.done.any():
+            i = int(np.flatnonzero(self.done)[0])
+            raise RuntimeError(
+                f"copy {i} has ended: with autoreset_mode DISABLED, reset it first "
+                "(options={'reset_mask': ...})"
+            )
+        reward = np.zeros(n)
+        terminated = np.zeros(n, bool)
+        truncated = np.zeros(n, bool)
+        next_step = mode == AutoresetMode.NEXT_STEP
+        resetting = self.needs_reset.copy() if next_step else np.zeros(n, bool)
+        go = np.flatnonzero(~resetting)
+        info: dict[str, Any] = {}
+        if go.size:
+            step_info = self._step(go, a[go], reward, terminated)
+            self.elapsed[go] += 1
+            if self.max_episode_steps is not None:
+                truncated[go] |= self.elapsed[go] >= self.max_episode_steps
+            truncated[go] |= self._self_truncated(go)
+            info = _masked(step_info, go, n)
+        ended = terminated | truncated
+        back = np.flatnonzero(resetting)
+        if mode == AutoresetMode.SAME_STEP and ended.any():
+            back = np.flatnonzero(ended)
+            info = {
+                "final_obs": _objects(self._observation(), back, n),
+                "_final_obs": _mask(back, n),
+                "final_info": _select(info, back, n),
+                "_final_info": _mask(back, n),
+                # an ended copy's own step info is only in final_info; its reset adds its own
+                **_select(info, np.flatnonzero(~ended), n),
+            }
+        if back.size:
+            reset_info = self._reset(back, None)
+            self.elapsed[back] = 0
+            info = _merge(info, _masked(reset_info, back, n), back)
+        self.needs_reset = ended if mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
+        self.done = ended if mode == AutoresetMode.DISABLED else np.zeros(n, bool)
+        return self._observation(), reward, terminated, truncated, info
+
+    def render(self) -> tuple[Any, ...] | None:
+        """One frame per copy, drawn by a single env of the same kind."""
+        if self.render_mode is None:
+            return None
+        return tuple(self._render_copy(i) for i in range(self.num_envs))
+
+    # ------------------------------------------------------------------ per env kind
+    def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
+        raise NotImplementedError
+
+    def _step(
+        self, rows: NDArray[np.intp], a: NDArray, reward: NDArray, terminated: NDArray
+    ) -> dict[str, NDArray]:
+        raise NotImplementedError
+
+    def _self_truncated(self, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
+        return np.zeros(rows.size, bool)
+
+    def _observation(self) -> NDArray:
+        raise NotImplementedError
+
+    def _render_copy(self, i: int) -> Any:
+        raise NotImplementedError
+
+
+def _mask(rows: NDArray[np.intp], n: int) -> NDArray[np.bool_]:
+    out = np.zeros(n, bool)
+    out[rows] = True
+    return out
+
+
+def _objects(obs: NDArray, rows: NDArray[np.intp], n: int) -> NDArray[np.object_]:
+    out = np.full(n, None, dtype=object)
+    for i in rows:
+        out[i] = obs[i].item() if obs.ndim == 1 else obs[i].copy()
+    return out
+
+
+def _masked(values: dict[str, NDArray], rows: NDArray[np.intp], n: int) -> dict[str, NDArray]:
+    """Per-copy values of ``rows`` as SyncVectorEnv batches infos: a full-length array per
+    key (zeros elsewhere) and a ``_key`` mask of the copies that have it."""
+    out: dict[str, NDArray] = {}
+    for key, v in values.items():
+        full = np.zeros((n, *v.shape[1:]), dtype=v.dtype)
+        full[rows] = v
+        out[key] = full
+        out[f"_{key}"] = _mask(rows, n)
+    return out
+
+
+def _select(info: dict[str, NDArray], rows: NDArray[np.intp], n: int) -> dict[str, NDArray]:
+    """The part of a batched info that belongs to ``rows`` (zeros and False elsewhere; a key
+    none of them has is left out, as SyncVectorEnv never creates it)."""
+    out: dict[str, NDArray] = {}
+    for key, v in info.items():
+        if key.startswith("_"):
+            continue
+        has = info[f"_{key}"] & _mask(rows, n)
+        if not has.any():
+            continue
+        full = np.zeros_like(v)
+        full[has] = v[has]
+        out[key] = full
+        out[f"_{key}"] = has
+    return out
+
+
+def _merge(info: dict[str, Any], extra: dict[str, NDArray], rows: NDArray[np.intp]) -> dict:
+    """Add ``extra`` (batched over ``rows``) to ``info``: later values win, as SyncVectorEnv's
+    ``_add_info`` overwrites a key's entry for the copy it adds."""
+    out = dict(info)
+    for key, v in extra.items():
+        if key.startswith("_"):
+            continue
+        if key in out:
+            out[key] = out[key].copy()
+            out[key][rows] = v[rows]
+            out[f"_{key}"] = out[f"_{key}"] | extra[f"_{key}"]
+        else:
+            out[key] = v
+            out[f"_{key}"] = extra[f"_{key}"]
+    return out
+
+
+class TabularVectorEnv(_BatchedEnv):
+    """``num_envs`` copies of a :class:`~rl_envs.envs.base.TabularEnv`, sampling the same
+    model with the same cumulative tables as the single env (so a copy's trajectory is the
+    single env's for the same seed).
+
+    Arguments: ``num_envs``, ``max_episode_steps`` (the registration's time limit, passed by
+    ``make_vec``), ``autoreset_mode`` (``"NextStep"``, ``"SameStep"`` or ``"Disabled"``),
+    ``render_mode``, and the env's own keyword arguments.
+    """
+
+    env_class: ClassVar[type[TabularEnv]]
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        single = self.env_class(render_mode=render_mode, **kwargs)
+        self._setup(single, num_envs, max_episode_steps, autoreset_mode, lambda g, k: g.random(k))
+        self.model = single.model
+        self.gamma = single.gamma
+        self.s = np.full(self.num_envs, single.s, np.int64)
+        # flat copies of the single env's sampling tables, indexed by (s·A + a)·K + k. When
+        # the start distribution fits in K entries it becomes one more row, S·A: a copy that
+        # resets samples that row (same order and cumulative sums as the single env's reset)
+        S, A, K = single._cdf.shape
+        starts = single._init_states
+        self._A, self._K = A, K
+        self._reset_row = S * A if starts.size <= K else None
+        tables = [single._cdf, single._next, single._rew, single._prob]
+        if self._reset_row is not None:
+            pad = K - starts.size
+            extra = [
+                np.r_[single._init_cdf, np.ones(pad)],
+                np.r_[starts, np.zeros(pad, np.int64)],
+                np.zeros(K),
+                np.r_[self.model.initial[starts], np.zeros(pad)],
+            ]
+            tables = [
+                np.concatenate([t.reshape(S * A, K), e[None]])
+                for t, e in zip(tables, extra, strict=True)
+            ]
+        self._cdf_rows = tables[0].reshape(-1, K)
+        self._next_flat, self._rew_flat, self._prob_flat = (t.ravel() for t in tables[1:])
+
+    def step(
+        self, actions: Any
+    ) -> tuple[NDArray, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+        """NEXT_STEP (the default) in one pass over all copies: each copy makes its one draw,
+        a step for most, a reset for those that ended last step; the other modes take the
+        general path of the base class."""
+        if not self.ever_reset or self.autoreset_mode != AutoresetMode.NEXT_STEP:
+            return super().step(actions)
+        a = _check_actions(actions, self.num_envs, self._A)
+        single = self.single
+        u = self.streams.take_one_each()
+        back = self.needs_reset
+        resets = back.any()
+        row = self.s * self._A + a
+        if resets and self._reset_row is not None:
+            row[back] = self._reset_row
+        if self._K == 1:
+            idx = row
+        else:  # the first successor whose cumulative probability exceeds u
+            idx = row * self._K + (self._cdf_rows[row] > u[:, None]).argmax(axis=1)
+        t = self._next_flat[idx]
+        reward = self._rew_flat[idx]
+        prob = self._prob_flat[idx]
+        if resets:
+            if self._reset_row is None:  # these copies reset instead of the step above
+                start = single._init_states[np.searchsorted(single._init_cdf, u[back], "right")]
+                t[back], reward[back] = start, 0.0
+                prob[back] = self.model.initial[start]
+            self.elapsed[back] = -1
+            terminated = single._terminal[t] & ~back
+        else:
+            terminated = single._terminal[t]
+        self.elapsed += 1
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, bool)
+        else:
+            truncated = self.elapsed >= self.max_episode_steps
+        self.needs_reset = terminated | truncated
+        self.s = t
+        info = {"prob": prob, "_prob": np.ones(self.num_envs, bool)}
+        if single._masked:
+            info["action_mask"] = single._masks[t]
+            info["_action_mask"] = np.ones(self.num_envs, bool)
+        return t.copy(), reward, terminated, truncated, info
+
+    def _observation(self) -> NDArray[np.int64]:
+        return self.s.copy()
+
+    def _info(self, rows: NDArray[np.intp], prob: NDArray[np.float64]) -> dict[str, NDArray]:
+        out = {"prob": prob}
+        if self.single._masked:
+            out["action_mask"] = self.single._masks[self.s[rows]]
+        return out
+
+    def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
+        start = self.single.start_state(options)
+        if start is not None:
+            self.s[rows] = start
+            return self._info(rows, np.ones(rows.size))
+        u = self.streams.take(rows, 1)[:, 0]
+        single = self.single
+        i = np.searchsorted(single._init_cdf, u, side="right")
+        self.s[rows] = single._init_states[i]
+        return self._info(rows, self.model.initial[self.s[rows]])
+
+    def _step(
+        self, rows: NDArray[np.intp], a: NDArray, reward: NDArray, terminated: NDArray
+    ) -> dict[str, NDArray]:
+        single = self.single
+        s = self.s[rows]
+        u = self.streams.take(rows, 1)
+        k = (single._cdf[s, a] <= u).sum(axis=1)  # = searchsorted(cdf row, u, "right")
+        t = single._next[s, a, k]
+        reward[rows] = single._rew[s, a, k]
+        terminated[rows] = single._terminal[t]
+        self.s[rows] = t
+        return self._info(rows, single._prob[s, a, k])
+
+    def _render_copy(self, i: int) -> Any:
+        self.single.s = int(self.s[i])
+        return self.single.render()
+
+
+class KArmedBanditVectorEnv(_BatchedEnv):
+    """``num_envs`` copies of :class:`~rl_envs.envs.bandit.KArmedBanditEnv`: one task
+    ``q*`` per copy, redrawn at each of its resets, as the single env does."""
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        single = KArmedBanditEnv(render_mode=render_mode, **kwargs)
+        self._setup(
+            single,
+            num_envs,
+            max_episode_steps,
+            autoreset_mode,
+            lambda g, k: g.standard_normal(k),
+        )
+        self.k = single.k
+        self.q = np.tile(single._q, (self.num_envs, 1))
+        self._best = self.q.max(axis=1)
+        self.t = np.zeros(self.num_envs, np.int64)
+        self._all = np.arange(self.num_envs)
+
+    @property
+    def q_star(self) -> NDArray[np.float64]:
+        """``(num_envs, k)``: the true action values of every copy's task (a copy)."""
+        return self.q.copy()
+
+    def step(
+        self, actions: Any
+    ) -> tuple[NDArray, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+        """A pull of every copy while no copy is resetting and the tasks stand still (the
+        usual step); anything else takes the general path of the base class."""
+        b = self.single
+        if (
+            not self.ever_reset
+            or self.autoreset_mode != AutoresetMode.NEXT_STEP
+            or b.walk_std > 0
+            or self.needs_reset.any()
+        ):
+            return super().step(actions)
+        a = _check_actions(actions, self.num_envs, self.k)
+        chosen = self.q[self._all, a]
+        reward = chosen + b.reward_std * self.streams.take_one_each()
+        self.t += 1
+        self.elapsed += 1
+        truncated = self.t >= b.steps
+        if self.max_episode_steps is not None:
+            truncated |= self.elapsed >= self.max_episode_steps
+        self.needs_reset = truncated
+        ones = np.ones(self.num_envs, bool)
+        info = {"optimal": chosen == self._best, "_optimal": ones, "regret": self._best - chosen}
+        info["_regret"] = ones.copy()
+        obs, terminated = np.zeros(self.num_envs, np.int64), np.zeros(self.num_envs, bool)
+        return obs, reward, terminated, truncated, info
+
+    def _observation(self) -> NDArray[np.int64]:
+        return np.zeros(self.num_envs, np.int64)
+
+    def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
+        b = self.single
+        if b._fixed is None:
+            self.q[rows] = b.q_mean + b.q_std * self.streams.take(rows, self.k)
+        else:
+            self.q[rows] = b._fixed
+        self.t[rows] = 0
+        self._best = self.q.max(axis=1)
+        return {}
+
+    def _step(
+        self, rows: NDArray[np.intp], a: NDArray, reward: NDArray, terminated: NDArray
+    ) -> dict[str, NDArray]:
+        b = self.single
+        q = self.q[rows]
+        chosen = q[np.arange(rows.size), a]
+        best = q.max(axis=1)
+        reward[rows] = chosen + b.reward_std * self.streams.take(rows, 1)[:, 0]
+        if b.walk_std > 0:
+            self.q[rows] = q + b.walk_std * self.streams.take(rows, self.k)
+            self._best = self.q.max(axis=1)
+        self.t[rows] += 1
+        return {"optimal": chosen == best, "regret": best - chosen}
+
+    def _self_truncated(self, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
+        return self.t[rows] >= self.single.steps
+
+    def _render_copy(self, i: int) -> Any:
+        self.single._q, self.single._t = self.q[i].copy(), int(self.t[i])
+        return self.single.render()
+
+
+class GridWorldVectorEnv(TabularVectorEnv):
+    env_class = GridWorldEnv
+
+
+class RobotRoomVectorEnv(TabularVectorEnv):
+    env_class = RobotRoomEnv
+
+
+class CliffRoomVectorEnv(TabularVectorEnv):
+    env_class = CliffRoomEnv
+
+
+class RecyclingRobotVectorEnv(TabularVectorEnv):
+    env_class = RecyclingRobotEnv
+
+
+class ThreeStateMDPVectorEnv(TabularVectorEnv):
+    env_class = ThreeStateMDPEnv
+
+
+class TicTacToeVectorEnv(TabularVectorEnv):
+    env_class = TicTacToeEnv

@@ -1,0 +1,141 @@
+"""The batched vector envs return what gymnasium's SyncVectorEnv over the same env returns,
+for the same seeds and actions, in every autoreset mode; and they refuse bad input."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.error import InvalidAction, ResetNeeded
+from gymnasium.utils.env_checker import data_equivalence
+from gymnasium.vector import AutoresetMode
+
+import rl_envs
+from rl_envs.vector import KArmedBanditVectorEnv, TabularVectorEnv
+
+VECTOR_IDS = [i for i in rl_envs.ENV_IDS if gym.spec(i).vector_entry_point is not None]
+MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
+
+
+def pair(env_id, n, mode, **kwargs):
+    ours = gym.make_vec(
+        env_id, num_envs=n, vectorization_mode="vector_entry_point", autoreset_mode=mode, **kwargs
+    )
+    sync = gym.make_vec(
+        env_id,
+        num_envs=n,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": mode},
+        **kwargs,
+    )
+    return ours, sync
+
+
+def run_both(ours, sync, steps, seed=0):
+    rng = np.random.default_rng(seed)
+    assert data_equivalence(ours.reset(seed=seed), sync.reset(seed=seed), exact=True)
+    k = ours.single_action_space.n
+    for t in range(steps):
+        actions = rng.integers(0, k, ours.num_envs)
+        got, want = ours.step(actions), sync.step(actions)
+        assert data_equivalence(got, want, exact=True), f"step {t}: {got} != {want}"
+        assert ours.observation_space.contains(got[0])
+        ended = got[2] | got[3]
+        if ours.metadata["autoreset_mode"] == AutoresetMode.DISABLED and ended.any():
+            options = {"reset_mask": ended}
+            got = ours.reset(options=dict(options))
+            assert data_equivalence(got, sync.reset(options=dict(options)), exact=True)
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+@pytest.mark.parametrize("env_id", VECTOR_IDS)
+def test_the_vector_env_equals_sync_vector_env(env_id, mode):
+    ours, sync = pair(env_id, 5, mode)
+    assert ours.metadata["autoreset_mode"] == mode
+    run_both(ours, sync, 1500)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs"),
+    [
+        ("RLBasics/KArmedBandit-v0", {"walk_std": 0.01, "steps": 50}),
+        ("RLBasics/KArmedBandit-v0", {"q_star": [0.0, 1.0, 0.5], "k": 3}),
+        ("RLBasics/CliffRoom-v0", {"step_reward": -2.0}),
+        ("RLBasics/TicTacToe-v0", {"opponent": "epsilon-best", "epsilon": 0.3}),
+    ],
+)
+def test_env_arguments_reach_every_copy(env_id, kwargs):
+    for mode in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+        run_both(*pair(env_id, 4, mode, **kwargs), 400, seed=7)
+
+
+def test_default_make_vec_uses_the_batched_env_and_copies_draw_their_own_streams():
+    envs = gym.make_vec("RLBasics/RobotRoom-v0", num_envs=3)
+    assert isinstance(envs.unwrapped, TabularVectorEnv) and envs.unwrapped.max_episode_steps == 100
+    # copy i of reset(seed=10) is the single env reset with seed 10 + i
+    envs.reset(seed=10)
+    singles = [gym.make("RLBasics/RobotRoom-v0") for _ in range(3)]
+    for i, e in enumerate(singles):
+        e.reset(seed=10 + i)
+    for a in np.random.default_rng(0).integers(0, 4, 50):
+        obs = envs.step(np.full(3, a))[0]
+        assert [e.step(int(a))[0] for e in singles] == obs.tolist()
+        if envs.unwrapped.needs_reset.any():
+            break
+
+
+def test_reset_options_and_seed_lists():
+    ours, sync = pair("RLBasics/TicTacToe-v0", 3, AutoresetMode.NEXT_STEP)
+    board = {"board": [[1, 2, 0], [0, 0, 0], [0, 0, 0]]}
+    assert data_equivalence(
+        ours.reset(seed=[1, None, 3], options=board),
+        sync.reset(seed=[1, None, 3], options=board),
+        exact=True,
+    )
+    assert (ours.reset(options={"state": 5})[0] == 5).all()
+
+
+def test_render_gives_one_frame_per_copy():
+    envs = gym.make_vec("RLBasics/GridWorld-v0", num_envs=2, render_mode="rgb_array")
+    envs.reset(seed=0)
+    frames = envs.render()
+    assert len(frames) == 2 and frames[0].shape == (160, 160, 3)
+    text = gym.make_vec("RLBasics/TicTacToe-v0", num_envs=2, render_mode="ansi")
+    text.reset(seed=0)
+    assert text.render() == ("...\n...\n...\n",) * 2
+    assert gym.make_vec("RLBasics/GridWorld-v0", num_envs=2).render() is None
+
+
+@pytest.mark.parametrize(
+    ("actions", "match"),
+    [
+        (np.array([0, 4, 1]), r"actions\[1\] = 4 is not in 0..3"),
+        (np.array([0, -1, 1]), r"actions\[1\] = -1 is not in 0..3"),
+        (np.array([0, 1]), r"actions must be 3 integers in 0..3"),
+        (np.array([0.0, 1.0, 2.0]), r"actions must be 3 integers in 0..3"),
+    ],
+)
+def test_bad_actions_are_named(actions, match):
+    envs = gym.make_vec("RLBasics/GridWorld-v0", num_envs=3)
+    envs.reset(seed=0)
+    with pytest.raises(InvalidAction, match=match):
+        envs.step(actions)
+
+
+def test_bad_arguments_and_misuse_are_named():
+    with pytest.raises(ResetNeeded, match="call reset"):
+        gym.make_vec("RLBasics/GridWorld-v0", num_envs=2).step(np.zeros(2, int))
+    with pytest.raises(ValueError, match="num_envs must be a positive integer"):
+        KArmedBanditVectorEnv(0)
+    with pytest.raises(ValueError, match="autoreset_mode must be one of"):
+        gym.make_vec("RLBasics/GridWorld-v0", num_envs=2, autoreset_mode="sometimes")
+    envs = gym.make_vec("RLBasics/GridWorld-v0", num_envs=2)
+    with pytest.raises(ValueError, match=r"reset_mask'\] must be a numpy bool array of shape"):
+        envs.reset(options={"reset_mask": [True, False]})
+    with pytest.raises(ValueError, match="seed must be an int, None or a list of 2 seeds"):
+        envs.reset(seed=[1, 2, 3])
+    disabled = gym.make_vec(
+        "RLBasics/CliffRoom-v0", num_envs=2, autoreset_mode=AutoresetMode.DISABLED
+    )
+    disabled.reset(seed=0, options={"state": 9})  # next to the goal: moving down ends it
+    disabled.step(np.array([2, 2]))
+    with pytest.raises(RuntimeError, match="copy 0 has ended: with autoreset_mode DISABLED"):
+        disabled.step(np.array([0, 0]))

@@ -430,7 +430,10 @@ def _train_one(
     callbacks = [truth_cb] if online_cb is None else [truth_cb, online_cb]
     if run.progress_bar:
         callbacks.append(ProgressCallback(run.budget, truth_cb, bar=bar))
-    agent.learn(total_timesteps=run.budget, callback=callbacks)
+    try:
+        agent.learn(total_timesteps=run.budget, callback=callbacks)
+    finally:
+        agent.logger.close()  # SB3 leaves its progress.csv open otherwise
     return agent, truth_cb, online_cb
 
 

@@ -9,11 +9,31 @@ Importing this package registers the ``RLBasics/`` environments with gymnasium::
     sol = rl_envs.solvers.value_iteration(env.unwrapped.model, gamma=env.unwrapped.gamma)
 """
 
-from rl_envs import solvers
-from rl_envs.model import TabularModel
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from rl_envs.registration import ENV_IDS, register_envs
 
-__all__ = ["ENV_IDS", "TabularModel", "register_envs", "solvers"]
+if TYPE_CHECKING:
+    from rl_envs import envs, solvers, vector
+    from rl_envs.model import TabularModel
+
+__all__ = ["ENV_IDS", "TabularModel", "envs", "register_envs", "solvers", "vector"]
 __version__ = "0.1.0"
 
 register_envs()
+
+# Registration needs only entry-point strings; the models, solvers and envs (numpy's and
+# scipy's import time) load on first use, so `import rl_envs` stays cheap.
+_LAZY = {"TabularModel": "rl_envs.model", "envs": None, "solvers": None, "vector": None}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _LAZY:
+        raise AttributeError(f"module 'rl_envs' has no attribute {name!r}")
+    module = _LAZY[name]
+    if module is None:
+        return importlib.import_module(f"rl_envs.{name}")
+    return getattr(importlib.import_module(module), name)

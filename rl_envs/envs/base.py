@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import bisect
 import operator
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -13,6 +15,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.envs.grid import GridLayout
 from rl_envs.model import TabularModel
+
+#: Models with at most this many (s, a, successor) table entries also keep them as Python
+#: lists, which ``step`` reads faster than numpy arrays.
+ROW_LISTS_MAX = 2**20
 
 
 class TabularEnv(gym.Env[int, int]):
@@ -71,38 +77,20 @@ class TabularEnv(gym.Env[int, int]):
         self.s = int(np.flatnonzero(model.initial)[0])
 
     def _prepare_sampler(self, model: TabularModel) -> None:
-        # Each (s, a) row keeps its successors sorted by decreasing probability (ties by
-        # state index), padded to K = the largest number of successors of any row, with a
-        # cumulative distribution to search. Built from the model's CSR transitions, so a
-        # sparse model costs memory in proportion to its non-zeros.
-        S, A = model.n_states, model.n_actions
-        indptr, nxt, prob, rew = model.transitions()
-        counts = np.diff(indptr)
-        K = int(counts.max())
-        rows = np.repeat(np.arange(S * A), counts)
-        order = np.lexsort((nxt, -prob, rows))  # grouped by row, as in the CSR
-        col = np.arange(rows.size) - indptr[rows]
-        shape = (S * A, K)
-        self._next = np.zeros(shape, np.int64)
-        self._prob = np.zeros(shape)
-        self._rew = np.zeros(shape)
-        self._next[rows, col] = nxt[order]
-        self._prob[rows, col] = prob[order]
-        self._rew[rows, col] = rew[order]
-        cdf = np.cumsum(self._prob, axis=1)
-        # from the last positive entry on, the cdf is exactly 1: rounding can never make a
-        # draw u < 1 fall past it onto a padding entry
-        cdf[np.arange(K)[None, :] >= (counts - 1)[:, None]] = 1.0
+        tables = _sampling_tables(model)
         self._cdf, self._next, self._prob, self._rew = (
-            x.reshape(S, A, K) for x in (cdf, self._next, self._prob, self._rew)
+            tables.cdf,
+            tables.next,
+            tables.prob,
+            tables.rew,
         )
+        self._tables = tables
+        self._rows: list | None = None  # Python-list rows, built on the first step
         self._terminal = model.terminal
         self._masks = model.action_mask
         self._masked = bool((~model.action_mask).any())
-        init = np.flatnonzero(model.initial)
-        self._init_states = init
-        self._init_cdf = np.cumsum(model.initial[init])
-        self._init_cdf[-1] = 1.0
+        self._init_states = tables.init_states
+        self._init_cdf = tables.init_cdf
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(
@@ -130,11 +118,20 @@ class TabularEnv(gym.Env[int, int]):
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
         a = check_action(action, self._n_actions)
         s = self.s
-        k = int(np.searchsorted(self._cdf[s, a], self.np_random.random(), side="right"))
-        t = int(self._next[s, a, k])
+        u = self.np_random.random()
+        if self._rows is None and self._tables.small:
+            self._rows, self._terminal_list = self._tables.rows()
+        if self._rows is not None:  # Python lists: a scalar lookup costs no numpy call
+            cdf, nxt, rew, prob = self._rows[s * self._n_actions + a]
+            k = bisect.bisect_right(cdf, u) if len(cdf) > 1 else 0
+            t, r, p = nxt[k], rew[k], prob[k]
+            terminated = self._terminal_list[t]
+        else:
+            k = int(np.searchsorted(self._cdf[s, a], u, side="right"))
+            t, r, p = int(self._next[s, a, k]), float(self._rew[s, a, k]), self._prob[s, a, k]
+            terminated = bool(self._terminal[t])
         self.s = t
-        info = self._info(float(self._prob[s, a, k]))
-        return t, float(self._rew[s, a, k]), bool(self._terminal[t]), False, info
+        return t, r, terminated, False, self._info(float(p))
 
     def render(self) -> str | NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -159,6 +156,75 @@ class TabularEnv(gym.Env[int, int]):
         if self.layout is None:
             raise TypeError(f"{type(self).__name__}'s states are not cells of a grid")
         return self.layout.to_grid(values)
+
+
+@dataclass(frozen=True, eq=False)
+class _Tables:
+    """What ``step`` and ``reset`` sample from, derived once per model.
+
+    Each (s, a) row keeps its successors sorted by decreasing probability (ties by state
+    index), padded to K = the largest number of successors of any row, with a cumulative
+    distribution to search; from the last positive entry on the cdf is exactly 1, so
+    rounding can never make a draw u < 1 fall past it onto a padding entry. Built from the
+    model's CSR transitions: a sparse model costs memory in proportion to its non-zeros.
+    """
+
+    cdf: NDArray[np.float64]  # (S, A, K)
+    next: NDArray[np.int64]
+    prob: NDArray[np.float64]
+    rew: NDArray[np.float64]
+    counts: NDArray[np.int64]  # (S·A,) successors per row
+    init_states: NDArray[np.int64]
+    init_cdf: NDArray[np.float64]
+    terminal: NDArray[np.bool_]
+    cache: dict = field(default_factory=dict)
+
+    @property
+    def small(self) -> bool:
+        return self.cdf.size <= ROW_LISTS_MAX
+
+    def rows(self) -> tuple[list[tuple[list, list, list, list]], list[bool]]:
+        """The tables as Python lists, one ``(cdf, next, reward, prob)`` per (s, a) row."""
+        if "rows" not in self.cache:
+            S, A, K = self.cdf.shape
+            cols = [
+                x.reshape(S * A, K).tolist() for x in (self.cdf, self.next, self.rew, self.prob)
+            ]
+            rows = [
+                (c[:n], t[:n], r[:n], p[:n])
+                for c, t, r, p, n in zip(*cols, self.counts.tolist(), strict=True)
+            ]
+            self.cache["rows"] = (rows, self.terminal.tolist())
+        return self.cache["rows"]
+
+
+def _sampling_tables(model: TabularModel) -> _Tables:
+    cached = model.__dict__.get("_sampling_tables")
+    if cached is not None:
+        return cached
+    S, A = model.n_states, model.n_actions
+    indptr, nxt, prob, rew = model.transitions()
+    counts = np.diff(indptr)
+    K = int(counts.max())
+    rows = np.repeat(np.arange(S * A), counts)
+    order = np.lexsort((nxt, -prob, rows))  # grouped by row, as in the CSR
+    col = np.arange(rows.size) - indptr[rows]
+    shape = (S * A, K)
+    nxt_k, prob_k, rew_k = np.zeros(shape, np.int64), np.zeros(shape), np.zeros(shape)
+    nxt_k[rows, col] = nxt[order]
+    prob_k[rows, col] = prob[order]
+    rew_k[rows, col] = rew[order]
+    cdf = np.cumsum(prob_k, axis=1)
+    cdf[np.arange(K)[None, :] >= (counts - 1)[:, None]] = 1.0
+    init = np.flatnonzero(model.initial)
+    init_cdf = np.cumsum(model.initial[init])
+    init_cdf[-1] = 1.0
+    arrays = [x.reshape(S, A, K) for x in (cdf, nxt_k, prob_k, rew_k)]
+    for x in (*arrays, counts, init, init_cdf):
+        x.setflags(write=False)
+    tables = _Tables(*arrays, counts, init, init_cdf, model.terminal)
+    model.__dict__["_sampling_tables"] = tables  # derived from a read-only model: shareable
+    return tables
 
 
 def check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> None:

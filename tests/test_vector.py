@@ -139,3 +139,53 @@ def test_bad_arguments_and_misuse_are_named():
     disabled.step(np.array([2, 2]))
     with pytest.raises(RuntimeError, match="copy 0 has ended: with autoreset_mode DISABLED"):
         disabled.step(np.array([0, 0]))
+
+
+# ---------------------------------------------------------------- SB3's VecEnv API
+def _same_infos(ours, theirs):
+    assert ours.keys() == theirs.keys()
+    for key, value in theirs.items():
+        if key == "episode":  # VecMonitor sums float32 rewards, Monitor float64
+            assert ours[key]["l"] == value["l"]
+            assert ours[key]["r"] == pytest.approx(value["r"], rel=1e-5, abs=1e-5)
+        else:
+            np.testing.assert_array_equal(ours[key], value)
+
+
+@pytest.mark.parametrize(
+    "env_id", ["RLBasics/RobotRoom-v0", "RLBasics/TicTacToe-v0", "RLBasics/KArmedBandit-v0"]
+)
+def test_the_sb3_adapter_equals_make_vec_env(env_id):
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from baselines.vec import make_sb3_vec_env
+
+    theirs, ours = make_vec_env(env_id, n_envs=4, seed=3), make_sb3_vec_env(env_id, 4, seed=3)
+    np.testing.assert_array_equal(ours.reset(), theirs.reset())
+    rng = np.random.default_rng(0)
+    episodes = 0
+    for _ in range(1200):
+        actions = rng.integers(0, theirs.action_space.n, 4)
+        got, want = ours.step(actions), theirs.step(actions)
+        for x, y in zip(got[:3], want[:3], strict=True):
+            np.testing.assert_array_equal(x, y)
+        for x, y in zip(got[3], want[3], strict=True):
+            _same_infos(x, y)
+        episodes += int(want[2].sum())
+    assert episodes > 0
+
+
+def test_sb3_trains_on_the_adapter():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
+
+    from baselines.vec import SB3VecEnv, make_sb3_vec_env
+
+    venv = make_sb3_vec_env("RLBasics/GridWorld-v0", n_envs=4, seed=0)
+    agent = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    agent.set_logger(Logger(folder=None, output_formats=[]))  # no folder in the system temp dir
+    agent.learn(512)
+    assert agent.num_timesteps == 512
+    assert venv.get_attr("gamma") == [0.9] * 4 and venv.env_is_wrapped(object) == [False] * 4
+    with pytest.raises(ValueError, match="has no batched vector env"):
+        SB3VecEnv("RLBasics/LinearQuadratic-v0", 2)

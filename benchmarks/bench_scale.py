@@ -4,14 +4,13 @@ cost grows with the number of states.
     python benchmarks/bench_scale.py                 # S = 10^2 ... 10^6 (about 2 minutes)
     python benchmarks/bench_scale.py --max-side 316  # up to 10^5
 
-Rooms are CliffRoom ``desc`` grids (red cells at random, a wall across every fourth row
-with two gaps; deterministic moves, so 4 transitions per state), built through
-``gymnasium.make``'s model builder. Every comparison runs in this process on the same model
-and the same number of value-iteration sweeps (ours stops at tol = 1e-10; the baselines
-are run for exactly as many sweeps and must end at the same V). pymdptoolbox
-(``pip install pymdptoolbox``, the ``bench`` extra) is timed on its ``run()`` loop only:
-its constructor's input check and iteration bound loop over states in Python, which we time
-separately at 10^4 states. Without pymdptoolbox its rows are skipped.
+Rooms are CliffRoom ``desc`` grids (10% red cells at random; deterministic moves, so 4
+transitions per state), built by the env's model builder. Every comparison runs in this
+process on the same model and the same number of value-iteration sweeps (ours stops at
+tol = 1e-10; the baselines run exactly as many sweeps and must end at the same V).
+pymdptoolbox (``pip install pymdptoolbox``, the ``bench`` extra) is timed on its ``run()``
+loop only: its constructor's input check and iteration bound loop over states in Python,
+which we time separately at 10^4 states. Without pymdptoolbox its cells show a dash.
 """
 
 from __future__ import annotations
@@ -31,11 +30,10 @@ GAMMA = 0.9
 
 
 def room(side: int, seed: int = 0) -> list[str]:
+    """A ``side`` x ``side`` room (S = side² states), 10% red cells, start and goal in
+    opposite corners."""
     rng = np.random.default_rng(seed)
     grid = np.where(rng.random((side, side)) < 0.1, "R", ".")
-    for row in range(2, side - 1, 4):
-        grid[row] = "#"
-        grid[row, rng.choice(side, 2, replace=False)] = "."
     grid[0, 0], grid[-1, -1] = "S", "G"
     return ["".join(r) for r in grid]
 
@@ -125,22 +123,27 @@ def main() -> None:
             f"| {t_pe:.3g} s | {mb:.0f} |",
             flush=True,
         )
-    if 100 in sides:
-        check_inputs(room(100))
+    print()
+    for side in sorted({min(100, sides[-1]), sides[-1]}):
+        check_inputs(room(side), pymdptoolbox=side == 100)
 
 
-def check_inputs(desc: list[str]) -> None:
-    """Validation against solving, at 10^4 states: ours vs pymdptoolbox's ``util.check``."""
+def check_inputs(desc: list[str], pymdptoolbox: bool) -> None:
+    """Validation against solving: ``TabularModel(...)`` on the model's own arrays (every
+    check, and the copies) vs value iteration; at 10^4 states also pymdptoolbox's
+    ``util.check``."""
     m = cliff_room_model(desc)
     t_model, _ = timed(lambda: TabularModel(P=m.P, R=m.R, terminal=m.terminal, initial=m.initial))
     t_vi, _ = timed(lambda: value_iteration(m, gamma=GAMMA, exact=False), 3)
     print(
-        f"\nvalidation at S = {m.n_states:,}: TabularModel(...) {t_model * 1e3:.1f} ms, "
+        f"validation at S = {m.n_states:,}: TabularModel(...) {t_model * 1e3:.1f} ms, "
         f"value iteration {t_vi * 1e3:.1f} ms ({t_model / t_vi:.2f}x the solve)"
     )
     try:
         from mdptoolbox import util
     except ImportError:
+        return
+    if not pymdptoolbox:
         return
     A = m.n_actions
     P = [scipy.sparse.csr_matrix(m.P[a::A]) for a in range(A)]

@@ -50,13 +50,16 @@ def _no_factorising(*args, **kwargs):
     raise AssertionError("the iterative solve fell back to sparse LU")
 
 
+@pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("gamma", [0.9, 0.99, 1.0])
-def test_iterative_exact_evaluation_equals_sparse_lu(room, gamma, monkeypatch):
-    policy = policy_iteration(room, gamma=gamma).policy
+def test_iterative_exact_evaluation_equals_sparse_lu(room, gamma, threads, monkeypatch):
+    policy = value_iteration(room, gamma=gamma, exact=False).policy
     stochastic = np.full((room.n_states, 4), 0.25)
     for pol in (policy, stochastic) if gamma < 1 else (policy,):
         direct = policy_evaluation(room, pol, gamma=gamma)
         monkeypatch.setattr(solvers, "DIRECT_SOLVE_MAX", 100)
+        monkeypatch.setattr(solvers, "PARALLEL_MIN_NNZ", 1)
+        monkeypatch.setattr(solvers, "_threads", lambda: threads)
         monkeypatch.setattr(scipy.sparse.linalg, "spsolve", _no_factorising)
         iterative = policy_evaluation(room, pol, gamma=gamma)
         monkeypatch.undo()

@@ -20,6 +20,7 @@ a singular solve or iterating forever.
 
 from __future__ import annotations
 
+import itertools
 import os
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -211,14 +212,28 @@ def _solve_large(
     M = Sparse((P_pi.data * keep, P_pi.indices, P_pi.indptr), shape=P_pi.shape)
     rhs = np.zeros(S)
     rhs[live] = b
-    x = rhs.copy()
-    for _ in range(2000):
-        x_new = M @ x
-        x_new *= gamma
-        x_new += rhs
-        change = np.max(np.abs(x_new - x))
-        x = x_new
-        if change <= 1e-13 * max(1.0, np.max(np.abs(x))):
+    x, x_new, tmp = rhs.copy(), np.empty(S), np.empty(S)
+    # row blocks of γM, one per thread, when the chain is large enough to gain from it
+    n_blocks = _threads() if M.nnz >= PARALLEL_MIN_NNZ else 1
+    cuts = np.linspace(0, S, n_blocks + 1).astype(int)
+    blocks = [(lo, hi, Sparse(M[lo:hi] * gamma)) for lo, hi in itertools.pairwise(cuts) if hi > lo]
+
+    def sweep(lo: int, hi: int, gM: Sparse) -> float:
+        np.add(gM @ x, rhs[lo:hi], out=x_new[lo:hi])
+        np.subtract(x_new[lo:hi], x[lo:hi], out=tmp[lo:hi])
+        np.abs(tmp[lo:hi], out=tmp[lo:hi])
+        return float(tmp[lo:hi].max())
+
+    scale = 1.0
+    for k in range(2000):
+        if len(blocks) == 1:
+            change = sweep(*blocks[0])
+        else:
+            change = max(_pool().map(lambda block: sweep(*block), blocks))
+        x, x_new = x_new, x
+        if k % 8 == 0:  # the largest |x|, refreshed every 8 sweeps (it moves slowly)
+            scale = max(1.0, float(np.max(np.abs(x))))
+        if change <= 1e-13 * scale:
             return x[live]
     system = scipy.sparse.identity(S, format="csr") - gamma * M
     x, info = scipy.sparse.linalg.gmres(system, rhs, x0=x, rtol=1e-12, atol=0.0, restart=50)
@@ -322,39 +337,41 @@ def _row_max(Q: NDArray[np.float64], out: NDArray[np.float64]) -> None:
         np.maximum(out, Q[:, a], out=out)
 
 
-def _greedy_backup(
-    model: TabularModel,
-    V: NDArray[np.float64],
-    gamma: float,
-    masked_reward: NDArray[np.float64],
-    out: NDArray[np.float64],
-) -> float:
-    """``out = max_a [r + γ P V]`` (one value-iteration sweep); returns ``max |out − V|``.
+class _Sweeper:
+    """One value-iteration sweep ``out = max_a [r + γ P V]``, returning ``max |out − V|``.
 
-    A large sparse model is swept in row blocks, one per thread: scipy's sparse product and
-    numpy's element-wise loops release the GIL, so the blocks run in parallel."""
-    A = model.n_actions
+    A large sparse model is swept in row blocks, one per thread (scipy's sparse product and
+    numpy's element-wise loops release the GIL, so the blocks run in parallel), each with
+    its rows of γP made once per solve and its own scratch buffer."""
 
-    def sweep(lo: int, hi: int, M: Sparse | None) -> float:
-        if M is None:
-            q = _backup(model, V, gamma, masked_reward)
-        else:
-            q = M @ V
-            q *= gamma
-            q = q.reshape(hi - lo, A)
-            q += masked_reward[lo:hi]
-        o = out[lo:hi]
+    def __init__(self, model: TabularModel, gamma: float, masked_reward: NDArray) -> None:
+        self.model, self.gamma, self.r = model, gamma, masked_reward
+        self.blocks = None
+        if model.is_sparse and model.nnz >= PARALLEL_MIN_NNZ and _threads() > 1:
+            self.blocks = [
+                (lo, hi, Sparse((M.data * gamma, M.indices, M.indptr), shape=M.shape))
+                for lo, hi, M in model._row_blocks(_threads())
+            ]
+            self.scratch = np.empty(model.n_states)
+
+    def _block(self, lo: int, hi: int, gP: Sparse, V: NDArray, out: NDArray) -> float:
+        q = (gP @ V).reshape(hi - lo, self.model.n_actions)
+        q += self.r[lo:hi]
+        o, tmp = out[lo:hi], self.scratch[lo:hi]
         _row_max(q, o)
-        return float(np.max(np.abs(o - V[lo:hi]), initial=0.0))
+        np.subtract(o, V[lo:hi], out=tmp)
+        np.abs(tmp, out=tmp)
+        return float(tmp.max(initial=0.0))
 
-    blocks = _parallel_blocks(model)
-    if blocks is None:
-        return sweep(0, model.n_states, None)
-    return max(_pool().map(lambda block: sweep(*block), blocks))
+    def __call__(self, V: NDArray[np.float64], out: NDArray[np.float64]) -> float:
+        if self.blocks is None:
+            _row_max(_backup(self.model, V, self.gamma, self.r), out)
+            return float(np.max(np.abs(out - V), initial=0.0))
+        return max(_pool().map(lambda b: self._block(*b, V, out), self.blocks))
 
 
 #: A sparse model with at least this many transitions is swept in parallel row blocks.
-PARALLEL_MIN_NNZ = 1_000_000
+PARALLEL_MIN_NNZ = 200_000
 _POOL: tuple[int, ThreadPoolExecutor] | None = None
 
 
@@ -369,12 +386,6 @@ def _pool() -> ThreadPoolExecutor:
     if _POOL is None or _POOL[0] != os.getpid():
         _POOL = (os.getpid(), ThreadPoolExecutor(_threads(), thread_name_prefix="rl_envs-sweep"))
     return _POOL[1]
-
-
-def _parallel_blocks(model: TabularModel) -> list[tuple[int, int, Sparse]] | None:
-    if not model.is_sparse or model.nnz < PARALLEL_MIN_NNZ or _threads() < 2:
-        return None
-    return model._row_blocks(_threads())
 
 
 def _masked_reward(model: TabularModel) -> NDArray[np.float64]:
@@ -512,8 +523,9 @@ def value_iteration(
         raise ValueError("V0 must be finite")
     V[model.terminal] = 0.0
     V_new = np.empty_like(V)
+    sweep = _Sweeper(model, gamma, r)
     for k in range(1, max_iterations + 1):
-        delta = _greedy_backup(model, V, gamma, r, V_new)
+        delta = sweep(V, V_new)
         V, V_new = V_new, V
         if delta < tol:
             return _finish(model, _backup(model, V, gamma, r), gamma, k, exact=exact)

@@ -2,6 +2,7 @@
 
     python benchmarks/bench_core.py
 
+0. What ``import rl_envs`` adds to ``import gymnasium`` (fresh interpreters, best of 7).
 1. ``env.step`` of every RLBasics env against gymnasium's ``FrozenLake-v1``: same
    ``gymnasium.make`` wrapper stack, same Python loop, same number of steps.
 2. Our solvers against a plain Python value iteration over the same model (loops over
@@ -13,6 +14,9 @@ in one run are comparable.
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import time
 import timeit
 
 import gymnasium as gym
@@ -70,7 +74,24 @@ def best_time(fn, repeats: int = 5) -> float:
     return min(timeit.repeat(fn, number=number, repeat=repeats)) / number
 
 
+def import_ms(code: str, repeats: int = 7) -> float:
+    """Best wall time of a fresh interpreter running ``code``, minus an empty one's."""
+
+    def run(c: str) -> float:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", c], check=True)
+        return time.perf_counter() - start
+
+    return 1e3 * (min(run(code) for _ in range(repeats)) - min(run("") for _ in range(repeats)))
+
+
 def main() -> None:
+    base_ms = import_ms("import gymnasium")
+    ours_ms = import_ms("import gymnasium, rl_envs")
+    print(
+        f"import: gymnasium {base_ms:.0f} ms; gymnasium + rl_envs {ours_ms:.0f} ms "
+        f"(rl_envs adds {ours_ms - base_ms:.0f} ms)\n"
+    )
     print("env.step throughput (gym.make wrapper stack, random actions)")
     base = steps_per_second("FrozenLake-v1")
     print(f"  {'FrozenLake-v1 (baseline)':<28} {base:>10,.0f} steps/s   1.00x")

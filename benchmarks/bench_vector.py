@@ -2,7 +2,8 @@
 
     python benchmarks/bench_vector.py
 
-Env-steps per second (copies × vector steps / seconds, random actions drawn beforehand),
+Env-steps per second (copies × vector steps / seconds, random actions drawn beforehand;
+the best of 3 interleaved half-second runs each),
 both made by ``gymnasium.make_vec`` in this process: ``vectorization_mode="sync"`` (a
 Python loop over ``gym.make`` copies, the baseline) and ``"vector_entry_point"`` (ours).
 Both return the same numbers for the same seeds (``tests/test_vector.py``).
@@ -44,8 +45,10 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for env_id in args.envs:
         for n in args.copies:
-            sync = env_steps_per_second(env_id, n, "sync")
-            ours = env_steps_per_second(env_id, n, "vector_entry_point")
+            sync = ours = 0.0
+            for _ in range(3):  # interleaved, best of 3: this machine is noisy
+                sync = max(sync, env_steps_per_second(env_id, n, "sync", 0.5))
+                ours = max(ours, env_steps_per_second(env_id, n, "vector_entry_point", 0.5))
             name = env_id.split("/")[1]
             print(f"| {name} | {n} | {sync:,.0f} | {ours:,.0f} | {ours / sync:.1f}x |", flush=True)
 

@@ -97,6 +97,14 @@ class _Streams:
         self.common = c + 1
         return self.buffer[:, c]
 
+    def skip_one_each(self) -> None:
+        """Every copy uses up its next number without looking at it."""
+        c = self.common
+        if c is None or c == self.block:
+            self.take_one_each()
+        else:
+            self.common = c + 1
+
     def take(self, rows: NDArray[np.intp], n: int) -> NDArray[np.float64]:
         self._split()
         for i in rows[self.pos[rows] + n > self.block]:
@@ -195,6 +203,7 @@ class _BatchedEnv(VectorEnv):
         self.needs_reset = np.zeros(self.num_envs, bool)  # NEXT_STEP: reset on the next step
         self.done = np.ones(self.num_envs, bool)  # DISABLED: must be reset before a step
         self.ever_reset = False
+        self._fast = False  # the one-pass NEXT_STEP step applies (after the first reset)
 
     @property
     def autoreset_mode(self) -> AutoresetMode:
@@ -208,6 +217,7 @@ class _BatchedEnv(VectorEnv):
     ) -> tuple[NDArray, dict[str, Any]]:
         rows, options = _reset_rows(options, self.num_envs)
         self.ever_reset = True
+        self._fast = self.autoreset_mode == AutoresetMode.NEXT_STEP
         seeds = _seeds(seed, self.num_envs)
         for i in rows:
             self.streams.seed(int(i), seeds[i])
@@ -404,19 +414,32 @@ class TabularVectorEnv(_BatchedEnv):
         """NEXT_STEP (the default) in one pass over all copies: each copy makes its one draw,
         a step for most, a reset for those that ended last step; the other modes take the
         general path of the base class."""
-        if not self.ever_reset or self.autoreset_mode != AutoresetMode.NEXT_STEP:
+        if not self._fast:
             return super().step(actions)
-        a = _check_actions(actions, self.num_envs, self._A)
+        a = actions
+        if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != (self.num_envs,):
+            a = _check_actions(a, self.num_envs, self._A)
+        elif (a.view(np.uint64) >= self._A).any():  # negative actions wrap to huge ones
+            _check_actions(a, self.num_envs, self._A)  # raises, naming the copy
         single = self.single
-        u = self.streams.take_one_each()
         back = self.needs_reset
         resets = back.any()
         row = self.s * self._A + a
         if resets and self._reset_row is not None:
             row[back] = self._reset_row
-        if self._K == 1:
+        if self._K == 1 and (self._reset_row is not None or not resets):
+            # one successor per row: the draw decides nothing, but is used up
+            streams = self.streams
+            if streams.common is not None and streams.common < streams.block:
+                streams.common += 1
+            else:
+                streams.skip_one_each()
+            idx = row
+        elif self._K == 1:
+            u = self.streams.take_one_each()
             idx = row
         else:  # the first successor whose cumulative probability exceeds u
+            u = self.streams.take_one_each()
             idx = row * self._K + (self._cdf_rows[row] > u[:, None]).argmax(axis=1)
         t = self._next_flat[idx]
         reward = self._rew_flat[idx]

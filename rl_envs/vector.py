@@ -407,6 +407,9 @@ class TabularVectorEnv(_BatchedEnv):
             ]
         self._cdf_rows = tables[0].reshape(-1, K)
         self._next_flat, self._rew_flat, self._prob_flat = (t.ravel() for t in tables[1:])
+        # every copy has every info key: one read-only all-true "_key" mask serves them all
+        self._everyone = np.ones(self.num_envs, bool)
+        self._everyone.setflags(write=False)
 
     def step(
         self, actions: Any
@@ -419,7 +422,7 @@ class TabularVectorEnv(_BatchedEnv):
         a = actions
         if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != (self.num_envs,):
             a = _check_actions(a, self.num_envs, self._A)
-        elif (a.view(np.uint64) >= self._A).any():  # negative actions wrap to huge ones
+        elif a.view(np.uint64).max() >= self._A:  # negative actions wrap to huge ones
             _check_actions(a, self.num_envs, self._A)  # raises, naming the copy
         single = self.single
         back = self.needs_reset
@@ -460,10 +463,10 @@ class TabularVectorEnv(_BatchedEnv):
             truncated = self.elapsed >= self.max_episode_steps
         self.needs_reset = terminated | truncated
         self.s = t
-        info = {"prob": prob, "_prob": np.ones(self.num_envs, bool)}
+        info = {"prob": prob, "_prob": self._everyone}
         if single._masked:
             info["action_mask"] = single._masks[t]
-            info["_action_mask"] = np.ones(self.num_envs, bool)
+            info["_action_mask"] = self._everyone
         return t.copy(), reward, terminated, truncated, info
 
     def _observation(self) -> NDArray[np.int64]:

@@ -407,6 +407,11 @@ class TabularVectorEnv(_BatchedEnv):
             ]
         self._cdf_rows = tables[0].reshape(-1, K)
         self._next_flat, self._rew_flat, self._prob_flat = (t.ravel() for t in tables[1:])
+        # with few successors per row, the columns of the cdf but the last (always 1.0)
+        self._cdf_cols = (
+            [np.ascontiguousarray(self._cdf_rows[:, j]) for j in range(K - 1)] if K <= 4 else None
+        )
+        self._starts_live = not single._terminal[starts].any()
         # every copy has every info key: one read-only all-true "_key" mask serves them all
         self._everyone = np.ones(self.num_envs, bool)
         self._everyone.setflags(write=False)
@@ -441,21 +446,29 @@ class TabularVectorEnv(_BatchedEnv):
         elif self._K == 1:
             u = self.streams.take_one_each()
             idx = row
-        else:  # the first successor whose cumulative probability exceeds u
+        else:  # k = how many cumulative probabilities are <= u (searchsorted, "right")
             u = self.streams.take_one_each()
-            idx = row * self._K + (self._cdf_rows[row] > u[:, None]).argmax(axis=1)
+            if self._cdf_cols is not None:  # a few successors: one gather per column
+                k = self._cdf_cols[0][row] <= u
+                k = k.astype(np.int64)
+                for col in self._cdf_cols[1:]:
+                    k += col[row] <= u
+            else:
+                k = (self._cdf_rows[row] > u[:, None]).argmax(axis=1)
+            idx = row * self._K + k
         t = self._next_flat[idx]
         reward = self._rew_flat[idx]
         prob = self._prob_flat[idx]
+        terminated = single._terminal[t]
         if resets:
             if self._reset_row is None:  # these copies reset instead of the step above
                 start = single._init_states[np.searchsorted(single._init_cdf, u[back], "right")]
                 t[back], reward[back] = start, 0.0
                 prob[back] = self.model.initial[start]
+                terminated = single._terminal[t]
+            if not self._starts_live:  # a start in a terminal state does not end a reset
+                terminated &= ~back
             self.elapsed[back] = -1
-            terminated = single._terminal[t] & ~back
-        else:
-            terminated = single._terminal[t]
         self.elapsed += 1
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, bool)

@@ -84,3 +84,44 @@ def test_the_env_on_a_large_room_steps_and_reports_its_model():
         succ, prob, rew = env.unwrapped.model.successors(s, int(a))
         assert succ.tolist() == [t] and prob.tolist() == [1.0] and rew.tolist() == [r]
         s = env.reset()[0] if terminated else t
+
+
+def test_a_300x300_room_value_iteration_equals_dijkstra():
+    """γ = 1 with deterministic moves: -V* is the shortest-path cost to the goal, which
+    scipy's Dijkstra computes independently on the room's graph (edge cost = the cell
+    entered: 1, or 2 for red)."""
+    import scipy.sparse
+    import scipy.sparse.csgraph
+
+    rng = np.random.default_rng(1)
+    grid = np.where(rng.random((300, 300)) < 0.1, "R", ".")
+    grid[rng.random((300, 300)) < 0.05] = "#"  # with seed 1 every cell still reaches G
+    grid[0, 0], grid[-1, -1] = "S", "G"
+    m = cliff_room_model(["".join(row) for row in grid])
+    sol = value_iteration(m, gamma=1.0)
+    indptr, nxt, _, rew = m.transitions()
+    src = np.repeat(np.arange(m.n_states * 4), np.diff(indptr)) // 4
+    move = (nxt != src) & ~m.terminal[src]
+    graph = scipy.sparse.csr_array(
+        (-rew[move], (nxt[move], src[move])), shape=(m.n_states, m.n_states)
+    )  # reversed edges t -> s, so one search from the goal gives every s's distance
+    goal = int(np.flatnonzero(m.terminal)[0])
+    dist = scipy.sparse.csgraph.dijkstra(graph, indices=goal)
+    np.testing.assert_allclose(sol.V, -dist, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_a_million_cell_room_through_gym_make():
+    side = 1000
+    desc = ["S" + "." * (side - 1)] + ["." * side] * (side - 2) + ["." * (side - 1) + "G"]
+    env = gym.make("RLBasics/CliffRoom-v0", desc=desc)
+    m = env.unwrapped.model
+    assert m.n_states == 10**6 and m.is_sparse and m.nnz == 4 * 10**6
+    s, _ = env.reset(seed=0)
+    assert env.step(1)[0] == s + 1  # right
+    sol = value_iteration(m, gamma=0.9, exact=False)
+    # an open room costing -1 per move: from distance d, V* = -(1 - 0.9^d) / 0.1
+    d = 2 * (side - 1)
+    assert sol.V[0] == pytest.approx(-(1 - 0.9**d) / 0.1, abs=1e-8)
+    v = policy_evaluation(m, sol.policy, gamma=0.9)
+    np.testing.assert_allclose(v, sol.V, atol=1e-8)

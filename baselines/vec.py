@@ -11,8 +11,10 @@ only renames:
     PPO("MlpPolicy", venv).learn(60_000)
 
 It is wrapped in SB3's ``VecMonitor`` (episode returns in ``infos[i]["episode"]``), as
-``make_vec_env`` wraps each copy in a ``Monitor``. Whether it makes training faster is
-measured in ``benchmarks/bench_sb3_vec.py``: the env is a small part of SB3's step.
+``make_vec_env`` wraps each copy in a ``Monitor``. ``env_method`` is not supported (there are
+no per-copy env objects), so sb3-contrib's MaskablePPO needs ``make_vec_env``. Whether the
+adapter makes training faster is measured in ``benchmarks/bench_sb3_vec.py``: the env is a
+small part of SB3's step.
 """
 
 from __future__ import annotations
@@ -46,10 +48,24 @@ class SB3VecEnv(VecEnv):
         self._actions: np.ndarray | None = None
 
     def reset(self) -> np.ndarray:
-        seeds = self._seeds if any(s is not None for s in self._seeds) else None
-        obs, _ = self.venv.reset(seed=seeds)
+        """Every copy resets with its seed (``seed()``) and its options (``set_options()``),
+        as DummyVecEnv resets each; copies with the same options reset together."""
+        seeds = list(self._seeds)
+        groups: dict[str, list[int]] = {}
+        for i, options in enumerate(self._options):
+            groups.setdefault(repr(sorted(options.items())), []).append(i)
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        for members in groups.values():
+            options = dict(self._options[members[0]])
+            if len(members) < self.num_envs:
+                options["reset_mask"] = np.isin(np.arange(self.num_envs), members)
+            obs, info = self.venv.reset(seed=seeds, options=options or None)
+            for i, item in enumerate(_unbatch(info, self.num_envs)):
+                if i in members:
+                    infos[i] = item
         self._reset_seeds()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self._reset_options()
+        self.reset_infos = infos
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -64,6 +80,7 @@ class SB3VecEnv(VecEnv):
         if dones.any():
             final = _unbatch(info["final_info"], self.num_envs)
             for i in np.flatnonzero(dones):
+                self.reset_infos[i] = infos[i]  # the autoreset's info, as DummyVecEnv keeps it
                 infos[i] = final[i]
                 infos[i]["terminal_observation"] = info["final_obs"][i]
         for i, out in enumerate(infos):
@@ -96,6 +113,8 @@ class SB3VecEnv(VecEnv):
         indices: int | Iterable[int] | None = None,
         **method_kwargs: Any,
     ) -> list[Any]:
+        """Not supported: the copies are rows of arrays, not env objects (so sb3-contrib's
+        MaskablePPO, which calls ``env_method("action_masks")``, needs ``make_vec_env``)."""
         raise AttributeError(f"a batched env has no per-copy method {method_name!r}")
 
     def env_is_wrapped(

@@ -79,6 +79,15 @@ def _canonical(M: Any, name: str, shape: tuple[int, ...] | None = None) -> Spars
     return M
 
 
+def _has_repeats(M: Any) -> bool:
+    """Whether a sparse matrix lists some (row, column) more than once."""
+    if M.format == "csr" and M.has_canonical_format:
+        return False
+    coo = scipy.sparse.coo_array(M)
+    keys = coo.row.astype(np.int64) * M.shape[1] + coo.col
+    return np.unique(keys).size != keys.size
+
+
 def _row_ids(M: Sparse) -> NDArray[np.int64]:
     return np.repeat(np.arange(M.shape[0], dtype=np.int64), np.diff(M.indptr))
 
@@ -107,6 +116,12 @@ def _sparse_pair(P_in: Any, R_in: Any) -> tuple[Sparse, Sparse, int, int]:
         raise ValueError(f"a sparse P must have shape (S*A, S) with S, A >= 1, got {P.shape}")
     S = P.shape[1]
     A = P.shape[0] // S
+    if _has_repeats(R_in):
+        raise ValueError(
+            "a sparse R repeats an (s·A + a, t) entry, and repeated rewards cannot be merged "
+            "without their probabilities: use TabularModel.from_transitions, which averages "
+            "them by probability"
+        )
     R = _canonical(R_in, "R", P.shape)
     rows = _row_ids(P)
     for bad, what in ((~np.isfinite(P.data), "is not finite"), (P.data < 0, "is negative")):
@@ -317,7 +332,8 @@ class TabularModel:
         if not self.is_sparse:
             return np.einsum("sat,sa->st", self.P, pi)
         choice = np.argmax(pi, axis=1)
-        if np.all((pi[np.arange(S), choice] == 1.0) | self.terminal):
+        one_hot = (pi[np.arange(S), choice] == 1.0) & (np.count_nonzero(pi, axis=1) == 1)
+        if np.all(one_hot | self.terminal):
             # deterministic (terminal rows are the same self-loop for every action): a row
             # selection, far cheaper than the weighted sum
             return Sparse(self.P[np.arange(S) * A + choice])
@@ -479,6 +495,9 @@ class TabularModel:
             raise ValueError(f"s, a, t, prob, reward must have equal lengths, got {sizes}")
         if cols[0].size == 0:
             raise ValueError("s, a, t, prob, reward are empty: a model needs its transitions")
+        for name, c in zip(("s", "a", "t"), cols[:3], strict=True):
+            if c.dtype.kind not in "iu":
+                raise ValueError(f"{name} must hold integer indices, got dtype {c.dtype}")
         s_, a_, t_ = (c.astype(np.int64) for c in cols[:3])
         p_, r_ = (c.astype(np.float64) for c in cols[3:])
         for name, idx, n in (("s", s_, S), ("a", a_, A), ("t", t_, S)):

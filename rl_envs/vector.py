@@ -173,6 +173,7 @@ class _BatchedEnv(VectorEnv):
         max_episode_steps: int | None,
         autoreset_mode: AutoresetMode | str,
         draw: Callable[[np.random.Generator, int], NDArray],
+        most_per_call: int = 1,
     ) -> None:
         if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -198,7 +199,8 @@ class _BatchedEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.streams = _Streams(self.num_envs, draw, block=256)
+        # a block holds at least the most numbers one call takes (a bandit reset takes k)
+        self.streams = _Streams(self.num_envs, draw, block=max(256, 2 * most_per_call))
         self.elapsed = np.zeros(self.num_envs, np.int64)
         self.needs_reset = np.zeros(self.num_envs, bool)  # NEXT_STEP: reset on the next step
         self.done = np.ones(self.num_envs, bool)  # DISABLED: must be reset before a step
@@ -540,6 +542,7 @@ class KArmedBanditVectorEnv(_BatchedEnv):
             max_episode_steps,
             autoreset_mode,
             lambda g, k: g.standard_normal(k),
+            most_per_call=single.k,
         )
         self.k = single.k
         self.q = np.tile(single._q, (self.num_envs, 1))

@@ -190,3 +190,38 @@ def _sparse(rows, cols, vals, shape=(4, 2)):
 def test_bad_sparse_models_are_named(P, R, match):
     with pytest.raises(ValueError, match=match):
         TabularModel(P=P, R=R, terminal=[False, True], initial=[1.0, 0.0])
+
+
+def test_repeated_sparse_rewards_are_refused_and_repeated_probabilities_add():
+    rows, cols = [0, 0, 1, 2, 3], [1, 1, 1, 1, 1]
+    P = scipy.sparse.coo_array(([0.5, 0.5, 1, 1, 1], (rows, cols)), shape=(4, 2))
+    R = scipy.sparse.coo_array(([1.0, 1.0], ([0, 0], [1, 1])), shape=(4, 2))
+    kwargs = {"terminal": [False, True], "initial": [1.0, 0.0]}
+    with pytest.raises(ValueError, match=r"repeats an .* use TabularModel\.from_transitions"):
+        TabularModel(P=P, R=R, **kwargs)
+    m = TabularModel(P=P, R=scipy.sparse.coo_array(([1.0], ([0], [1])), shape=(4, 2)), **kwargs)
+    assert m.successors(0, 0)[1].tolist() == [1.0] and m.reward[0, 0] == 1.0
+
+
+def test_a_nearly_deterministic_policy_keeps_its_small_action_on_a_sparse_model():
+    # policy rows may sum to 1 within 1e-9: [1, 5e-10] is stochastic, on both storages
+    m = gym.make("RLBasics/RecyclingRobot-v0").unwrapped.model
+    pi = np.array([[1.0, 5e-10, 0.0], [1.0, 5e-10, 0.0]])
+    np.testing.assert_allclose(
+        m.to_sparse().policy_chain(pi).toarray(), m.policy_chain(pi), atol=0, rtol=0
+    )
+
+
+def test_from_transitions_refuses_non_integer_indices():
+    with pytest.raises(ValueError, match="s must hold integer indices, got dtype float64"):
+        TabularModel.from_transitions(
+            2,
+            1,
+            [0.7, 1.2],
+            [0, 0],
+            [1, 1],
+            [1.0, 1.0],
+            [0.0, 0.0],
+            terminal=[False, True],
+            initial=[1.0, 0.0],
+        )

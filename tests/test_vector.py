@@ -189,3 +189,31 @@ def test_sb3_trains_on_the_adapter():
     assert venv.get_attr("gamma") == [0.9] * 4 and venv.env_is_wrapped(object) == [False] * 4
     with pytest.raises(ValueError, match="has no batched vector env"):
         SB3VecEnv("RLBasics/LinearQuadratic-v0", 2)
+
+
+def test_a_bandit_with_more_arms_than_a_random_block():
+    # a reset draws k numbers per copy at once: k = 300 exceeds the 256-number block
+    kwargs = {"k": 300, "walk_std": 0.1, "steps": 20}
+    for mode in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+        run_both(*pair("RLBasics/KArmedBandit-v0", 3, mode, **kwargs), 60)
+
+
+def test_the_sb3_adapter_passes_reset_options_and_keeps_reset_infos():
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from baselines.vec import make_sb3_vec_env
+
+    env_id = "RLBasics/TicTacToe-v0"
+    theirs, ours = make_vec_env(env_id, n_envs=3, seed=1), make_sb3_vec_env(env_id, 3, seed=1)
+    for venv in (theirs, ours):
+        venv.set_options([{"state": 5}, {"state": 5}, {}])
+    np.testing.assert_array_equal(ours.reset(), theirs.reset())
+    inner = ours.unwrapped  # under the VecMonitor
+    for x, y in zip(inner.reset_infos, theirs.reset_infos, strict=True):
+        _same_infos(x, y)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        actions = rng.integers(0, 9, 3)
+        ours.step(actions), theirs.step(actions)
+        for x, y in zip(inner.reset_infos, theirs.reset_infos, strict=True):
+            _same_infos(x, y)

@@ -448,7 +448,11 @@ def policy_evaluation(
             warnings.simplefilter("error", scipy.sparse.linalg.MatrixRankWarning)
             try:
                 V[live] = _solve_live(P_pi, live, gamma, r_pi[live])
-            except (scipy.linalg.LinAlgWarning, scipy.sparse.linalg.MatrixRankWarning) as exc:
+            except (
+                scipy.linalg.LinAlgWarning,
+                scipy.sparse.linalg.MatrixRankWarning,
+                np.linalg.LinAlgError,
+            ) as exc:
                 # e.g. γ = 1 and a policy that terminates only after ~1e15 steps: double
                 # precision cannot represent its value; say so instead of returning noise
                 raise ImproperPolicyError(

@@ -21,6 +21,13 @@ if TYPE_CHECKING:
     from baselines.geron import ErrorCurves
 
 
+def _save(fig: plt.Figure, path: Path) -> None:
+    """Every figure is written the same way: tight layout, PNG at 110 dpi, then closed."""
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
 def _heatmap(ax, truth: TabularTruth, values: np.ndarray, actions: np.ndarray, title: str):
     env = truth.env
     grid = env.to_grid(values)
@@ -59,9 +66,7 @@ def _panels(truth: TabularTruth, panels: list, path: Path) -> None:
     fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 0.4 + 3.2 * rows / cols))
     for ax, (title, values, actions) in zip(np.atleast_1d(axes), panels, strict=True):
         fig.colorbar(_heatmap(ax, truth, values, actions, title), ax=ax, shrink=0.8)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def curve_figure(result: Comparison, path: Path) -> None:
@@ -83,9 +88,7 @@ def curve_figure(result: Comparison, path: Path) -> None:
     bottom.set_xlabel("environment steps")
     bottom.set_ylabel("|V̂ − V|" if "value_error_max" in result.curve[0] else "|u − u*|")
     bottom.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _score_panel(top, steps: list[int], result: Comparison) -> None:
@@ -147,9 +150,7 @@ def bandit_figure(data: FigureData, path: Path) -> None:
         ax.set_ylabel(_PANEL_LABELS[panel])
         ax.legend(fontsize=7)
     axes[0].set_title(f"Sutton & Barto Figure {spec.number}: {spec.title}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def bandit_online_figure(result: Comparison, path: Path) -> None:
@@ -175,9 +176,7 @@ def bandit_online_figure(result: Comparison, path: Path) -> None:
     top.set_title(
         f"{result.env_id}  {result.algo}  {m['tasks']} tasks  seed {result.seed}", fontsize=9
     )
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path) -> None:
@@ -215,9 +214,7 @@ def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path
     bottom.set_ylabel("u(x)")
     bottom.legend(fontsize=7)
     top.set_title(f"{first.method} on deck 001's LQ system, T = {horizon}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def control_figure(result: Comparison, path: Path) -> None:
@@ -231,9 +228,7 @@ def control_figure(result: Comparison, path: Path) -> None:
     ax.set_ylabel("u(x)")
     ax.legend(fontsize=8)
     ax.set_title(f"{result.env_id}  {result.algo}  J*/J = {m['normalized_score']:.4f}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def error_curves_figure(data: ErrorCurves, path: Path) -> None:
@@ -251,6 +246,4 @@ def error_curves_figure(data: ErrorCurves, path: Path) -> None:
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
         ax.legend(fontsize=8)
     fig.suptitle(f"{data.env_id}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
-    plt.close(fig)
+    _save(fig, path)

@@ -7,7 +7,7 @@ and every exact solver in :mod:`rl_envs.solvers` reads one. Letters used through
 
 from __future__ import annotations
 
-import itertools
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -364,26 +364,6 @@ class TabularModel:
         row = slice(indptr[s * self.n_actions + a], indptr[s * self.n_actions + a + 1])
         return nxt[row], prob[row], rew[row]
 
-    def _row_blocks(self, n: int) -> list[tuple[int, int, Sparse]]:
-        """``n`` row blocks ``(first state, end state, P rows of those states)`` of a sparse
-        model, views of its arrays, cut where the numbers of transitions balance."""
-        cache = self.__dict__.setdefault("_blocks", {})
-        if n not in cache:
-            S, A = self.n_states, self.n_actions
-            indptr = self.P.indptr
-            cuts = np.searchsorted(indptr[::A], np.linspace(0, indptr[-1], n + 1)[1:-1])
-            bounds = [0, *sorted({int(c) for c in cuts} - {0, S}), S]
-            blocks = []
-            for lo, hi in itertools.pairwise(bounds):
-                i0, i1 = indptr[lo * A], indptr[hi * A]
-                ptr = indptr[lo * A : hi * A + 1] - i0
-                M = Sparse(
-                    (self.P.data[i0:i1], self.P.indices[i0:i1], ptr), shape=((hi - lo) * A, S)
-                )
-                blocks.append((lo, hi, M))
-            cache[n] = blocks
-        return cache[n]
-
     def to_sparse(self) -> TabularModel:
         """The same model with a sparse ``P`` and ``R`` (``self`` if already sparse)."""
         if self.is_sparse:
@@ -391,8 +371,10 @@ class TabularModel:
         S, A = self.n_states, self.n_actions
         indptr, nxt, prob, rew = self._flat  # type: ignore[attr-defined]
         shape = (S * A, S)
-        return self._replace(
-            P=Sparse((prob, nxt, indptr), shape=shape), R=Sparse((rew, nxt, indptr), shape=shape)
+        return dataclasses.replace(
+            self,
+            P=Sparse((prob, nxt, indptr), shape=shape),
+            R=Sparse((rew, nxt, indptr), shape=shape),
         )
 
     def to_dense(self) -> TabularModel:
@@ -400,21 +382,9 @@ class TabularModel:
         if not self.is_sparse:
             return self
         S, A = self.n_states, self.n_actions
-        return self._replace(
-            P=self.P.toarray().reshape(S, A, S), R=self.R.toarray().reshape(S, A, S)
+        return dataclasses.replace(
+            self, P=self.P.toarray().reshape(S, A, S), R=self.R.toarray().reshape(S, A, S)
         )
-
-    def _replace(self, **changes: Any) -> TabularModel:
-        fields = dict(
-            P=self.P,
-            R=self.R,
-            terminal=self.terminal,
-            initial=self.initial,
-            action_mask=self.action_mask,
-            state_names=self.state_names,
-            action_names=self.action_names,
-        )
-        return TabularModel(**{**fields, **changes})
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, TabularModel):

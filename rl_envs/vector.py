@@ -17,6 +17,7 @@ per-copy work is a few numpy gathers instead of a Python call per copy.
 
 from __future__ import annotations
 
+import abc
 from collections.abc import Callable, Sequence
 from typing import Any, ClassVar
 
@@ -100,10 +101,10 @@ class _Streams:
     def skip_one_each(self) -> None:
         """Every copy uses up its next number without looking at it."""
         c = self.common
-        if c is None or c == self.block:
-            self.take_one_each()
-        else:
+        if c is not None and c < self.block:
             self.common = c + 1
+        else:
+            self.take_one_each()
 
     def take(self, rows: NDArray[np.intp], n: int) -> NDArray[np.float64]:
         self._split()
@@ -158,7 +159,7 @@ def _check_actions(actions: Any, n: int, k: int) -> NDArray[np.int64]:
     return a
 
 
-class _BatchedEnv(VectorEnv):
+class _BatchedEnv(VectorEnv, abc.ABC):
     """What the tabular and the bandit vector envs share: spaces, seeding, autoreset."""
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -284,22 +285,28 @@ class _BatchedEnv(VectorEnv):
         return tuple(self._render_copy(i) for i in range(self.num_envs))
 
     # ------------------------------------------------------------------ per env kind
+    @abc.abstractmethod
     def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
-        raise NotImplementedError
+        """Reset the copies ``rows`` (one draw each from their streams); their reset infos."""
 
+    @abc.abstractmethod
     def _step(
         self, rows: NDArray[np.intp], a: NDArray, reward: NDArray, terminated: NDArray
     ) -> dict[str, NDArray]:
-        raise NotImplementedError
+        """Step the copies ``rows`` with actions ``a``, filling ``reward`` and ``terminated``
+        at ``rows``; their step infos."""
 
     def _self_truncated(self, rows: NDArray[np.intp]) -> NDArray[np.bool_]:
+        """Truncation by the env itself (the bandit's pull budget), beyond the time limit."""
         return np.zeros(rows.size, bool)
 
+    @abc.abstractmethod
     def _observation(self) -> NDArray:
-        raise NotImplementedError
+        """The observations of all copies (a fresh array)."""
 
+    @abc.abstractmethod
     def _render_copy(self, i: int) -> Any:
-        raise NotImplementedError
+        """Copy ``i`` drawn by the single env."""
 
 
 def _mask(rows: NDArray[np.intp], n: int) -> NDArray[np.bool_]:
@@ -438,18 +445,12 @@ class TabularVectorEnv(_BatchedEnv):
         if resets and self._reset_row is not None:
             row[back] = self._reset_row
         if self._K == 1 and (self._reset_row is not None or not resets):
-            # one successor per row: the draw decides nothing, but is used up
-            streams = self.streams
-            if streams.common is not None and streams.common < streams.block:
-                streams.common += 1
-            else:
-                streams.skip_one_each()
-            idx = row
-        elif self._K == 1:
+            self.streams.skip_one_each()  # one successor per row: the draw decides nothing
+        else:
             u = self.streams.take_one_each()
+        if self._K == 1:
             idx = row
         else:  # k = how many cumulative probabilities are <= u (searchsorted, "right")
-            u = self.streams.take_one_each()
             if self._cdf_cols is not None:  # a few successors: one gather per column
                 k = self._cdf_cols[0][row] <= u
                 k = k.astype(np.int64)

@@ -284,9 +284,7 @@ class TicTacToeEnv(TabularEnv):
         gamma: float = 1.0,
         render_mode: str | None = None,
     ) -> None:
-        # validated here so that the cached builder only ever sees hashable clean values
-        if opponent not in OPPONENTS:
-            raise ValueError(f"opponent must be one of {OPPONENTS}, got {opponent!r}")
+        # numbers validated here so that the cached builder only sees hashable clean values
         model = tic_tac_toe_model(
             opponent=opponent,
             epsilon=None if epsilon is None else check_range("epsilon", epsilon, 0.0, 1.0),

@@ -214,9 +214,7 @@ def _solve_large(
     rhs[live] = b
     x, x_new, tmp = rhs.copy(), np.empty(S), np.empty(S)
     # row blocks of γM, one per thread, when the chain is large enough to gain from it
-    n_blocks = _threads() if M.nnz >= PARALLEL_MIN_NNZ else 1
-    cuts = np.linspace(0, S, n_blocks + 1).astype(int)
-    blocks = [(lo, hi, Sparse(M[lo:hi] * gamma)) for lo, hi in itertools.pairwise(cuts) if hi > lo]
+    blocks = _scaled_row_blocks(M, _threads() if M.nnz >= PARALLEL_MIN_NNZ else 1, 1, gamma)
 
     def sweep(lo: int, hi: int, gM: Sparse) -> float:
         np.add(gM @ x, rhs[lo:hi], out=x_new[lo:hi])
@@ -348,10 +346,7 @@ class _Sweeper:
         self.model, self.gamma, self.r = model, gamma, masked_reward
         self.blocks = None
         if model.is_sparse and model.nnz >= PARALLEL_MIN_NNZ and _threads() > 1:
-            self.blocks = [
-                (lo, hi, Sparse((M.data * gamma, M.indices, M.indptr), shape=M.shape))
-                for lo, hi, M in model._row_blocks(_threads())
-            ]
+            self.blocks = _scaled_row_blocks(model.P, _threads(), model.n_actions, gamma)
             self.scratch = np.empty(model.n_states)
 
     def _block(self, lo: int, hi: int, gP: Sparse, V: NDArray, out: NDArray) -> float:
@@ -368,6 +363,25 @@ class _Sweeper:
             _row_max(_backup(self.model, V, self.gamma, self.r), out)
             return float(np.max(np.abs(out - V), initial=0.0))
         return max(_pool().map(lambda b: self._block(*b, V, out), self.blocks))
+
+
+def _scaled_row_blocks(
+    M: Sparse, n: int, group: int, scale: float
+) -> list[tuple[int, int, Sparse]]:
+    """``M`` cut into at most ``n`` blocks of whole groups of ``group`` rows (a state's
+    actions), where the numbers of entries balance, each block's entries times ``scale``:
+    ``(first group, end group, block)``, one per thread of a parallel sweep."""
+    G, indptr = M.shape[0] // group, M.indptr
+    cuts = np.searchsorted(indptr[::group], np.linspace(0, indptr[-1], n + 1)[1:-1])
+    bounds = [0, *sorted({int(c) for c in cuts} - {0, G}), G]
+    blocks = []
+    for lo, hi in itertools.pairwise(bounds):
+        i0, i1 = indptr[lo * group], indptr[hi * group]
+        data = M.data[i0:i1] * scale
+        ptr = indptr[lo * group : hi * group + 1] - i0
+        shape = ((hi - lo) * group, M.shape[1])
+        blocks.append((lo, hi, Sparse((data, M.indices[i0:i1], ptr), shape=shape)))
+    return blocks
 
 
 #: A sparse model with at least this many transitions is swept in parallel row blocks.

@@ -332,6 +332,69 @@ def compare(
         verbose: SB3's verbosity (1: its log table on stdout).
         tasks: bandits only: how many tasks (default :data:`BANDIT_TASKS`).
     """
+    plan = plan_run(
+        env_id,
+        algo=algo,
+        timesteps=timesteps,
+        hyperparams=hyperparams,
+        eval_freq=eval_freq,
+        tasks=tasks,
+    )
+    env_id, entry, budget = plan.env_id, plan.entry, plan.budget
+    if out is not None:
+        out = check_writable(out)
+        # result.json is written last and marks a finished run: never leave a stale one
+        (out / "result.json").unlink(missing_ok=True)
+    run = _Run(env_id, algo, budget, seed, entry, plan.eval_freq, progress_bar, verbose, out)
+    env = gym.make(env_id)
+    if algo in LEARNERS:
+        result, agent, truth = _train_tabular(run, truth_for(env))
+    elif plan.tasks is not None:
+        result, agent, truth = _train_bandit(run, env.unwrapped, plan.tasks)
+    else:
+        result, agent, truth = _train_single(run, truth_for(env))
+    env.close()
+    if out is not None:
+        _save(result, agent, truth, out)
+    if not isinstance(agent, TabularResult):
+        agent.get_env().close()
+    return result
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """A ``compare`` call, checked and resolved without training anything.
+
+    Attributes:
+        env_id: the registered id (a ``module:`` prefix imported and dropped).
+        algo: the learner.
+        entry: the hyperparameters after overrides, ``n_timesteps`` set to the budget.
+        budget: environment steps (bandit: pulls per task).
+        eval_freq: steps between exact evaluations.
+        tasks: bandit tasks, None for every other env.
+    """
+
+    env_id: str
+    algo: str
+    entry: dict[str, Any]
+    budget: int
+    eval_freq: int
+    tasks: int | None
+
+
+def plan_run(
+    env_id: str,
+    *,
+    algo: str = "dqn",
+    timesteps: int | None = None,
+    hyperparams: str | Path | dict[str, Any] | None = None,
+    eval_freq: int | None = None,
+    tasks: int | None = None,
+) -> RunPlan:
+    """Everything :func:`compare` checks before it trains: the env id, the learner and
+    whether it can learn this env, every hyperparameter name, the budget, ``eval_freq``
+    and ``tasks``. Raises ValueError naming the argument and its allowed values; sweeps
+    call it on every run before starting any."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
     if ":" in env_id:  # gymnasium's "module:Namespace/Id-v0": import the module, keep the id
@@ -349,34 +412,69 @@ def compare(
     else:
         entry = load_hyperparams(algo, env_id, hyperparams)
     env = gym.make(env_id)
-    bandit = isinstance(env.unwrapped, KArmedBanditEnv)
+    try:
+        _check_learnable(env, env_id, algo)
+        bandit = isinstance(env.unwrapped, KArmedBanditEnv)
+    finally:
+        env.close()
+    unknown = sorted(set(entry) - hyperparameter_names(algo))
+    if unknown:
+        raise ValueError(
+            f"{algo} has no hyperparameter(s) {unknown}; it takes "
+            f"{sorted(hyperparameter_names(algo) - {'n_timesteps'})}"
+        )
     if tasks is not None and not bandit:
         raise ValueError(f"tasks is for bandit envs only; {env_id} is not one")
-    tasks = BANDIT_TASKS if tasks is None else tasks
-    if int(tasks) != tasks or tasks < 1:
-        raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
-    budget = int(timesteps if timesteps is not None else entry.get("n_timesteps", 100_000))
-    if budget < 1:
-        raise ValueError(f"timesteps must be a positive integer, got {timesteps!r}")
+    if bandit:
+        tasks = BANDIT_TASKS if tasks is None else tasks
+        if isinstance(tasks, bool) or int(tasks) != tasks or tasks < 1:
+            raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
+        tasks = int(tasks)
+    budget = timesteps if timesteps is not None else entry.get("n_timesteps", 100_000)
+    if isinstance(budget, bool) or int(budget) != budget or budget < 1:
+        raise ValueError(f"timesteps must be a positive integer, got {budget!r}")
+    budget = int(budget)
     entry["n_timesteps"] = budget
     eval_freq = max(1, budget // 50) if eval_freq is None else eval_freq
-    if out is not None:
-        out = check_writable(out)
-        # result.json is written last and marks a finished run: never leave a stale one
-        (out / "result.json").unlink(missing_ok=True)
-    run = _Run(env_id, algo, budget, seed, entry, eval_freq, progress_bar, verbose, out)
+    if isinstance(eval_freq, bool) or int(eval_freq) != eval_freq or eval_freq < 1:
+        raise ValueError(f"eval_freq must be a positive integer, got {eval_freq!r}")
+    return RunPlan(env_id, algo, entry, budget, int(eval_freq), tasks)
+
+
+def hyperparameter_names(algo: str) -> set[str]:
+    """The hyperparameter keys ``algo`` takes: a tabular learner's keyword arguments, or
+    an SB3 constructor's plus rl-zoo3's run keys (``policy``, ``n_envs``, ...)."""
     if algo in LEARNERS:
-        result, agent, truth = _train_tabular(run, truth_for(env))
-    elif bandit:
-        result, agent, truth = _train_bandit(run, env.unwrapped, int(tasks))
-    else:
-        result, agent, truth = _train_single(run, truth_for(env))
-    env.close()
-    if out is not None:
-        _save(result, agent, truth, out)
-    if not isinstance(agent, TabularResult):
-        agent.get_env().close()
-    return result
+        return learner_params(algo) | {"n_timesteps"}
+    if algo not in SB3_NAMES:
+        raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
+    import inspect
+
+    from baselines.sb3 import _RUN_KEYS, SB3_ALGOS
+
+    params = set(inspect.signature(SB3_ALGOS[algo].__init__).parameters)
+    return (params - {"self", "env", "policy", "seed", "device", "verbose"}) | _RUN_KEYS
+
+
+def _check_learnable(env: gym.Env, env_id: str, algo: str) -> None:
+    """Refuse a learner that cannot learn ``env`` (before any training starts)."""
+    base = env.unwrapped
+    if algo in LEARNERS:
+        if isinstance(base, KArmedBanditEnv | LinearQuadraticEnv):
+            able = [a for a in SB3_NAMES if a != "dqn" or isinstance(base, KArmedBanditEnv)]
+            raise ValueError(
+                f"{algo} is a tabular learner; {env_id} has no tabular model "
+                f"(use {' or '.join(able)} there)"
+            )
+        if algo == "afterstate-td" and not callable(getattr(base, "afterstate", None)):
+            raise ValueError(
+                f"afterstate-td needs an env with afterstate(state, action) "
+                f"(RLBasics/TicTacToe-v0); {env_id} has none"
+            )
+    elif algo == "dqn" and not isinstance(env.action_space, gym.spaces.Discrete):
+        raise ValueError(
+            f"dqn needs Discrete actions; {env_id} has {env.action_space} (use ppo or a2c)"
+        )
 
 
 @dataclass(frozen=True)
@@ -466,14 +564,7 @@ def _train_tabular(run: _Run, truth: Truth) -> tuple[Comparison, TabularResult, 
             f"{run.algo} is a tabular learner; {run.env_id} has no tabular model "
             "(use dqn or ppo there)"
         )
-    allowed = learner_params(run.algo)
-    kwargs = {k: v for k, v in run.entry.items() if k != "n_timesteps"}
-    unknown = sorted(set(kwargs) - allowed)
-    if unknown:
-        raise ValueError(
-            f"{run.algo} has no hyperparameter(s) {unknown}; it takes {sorted(allowed)} "
-            "and n_timesteps"
-        )
+    kwargs = {k: v for k, v in run.entry.items() if k != "n_timesteps"}  # checked by plan_run
     start = time.perf_counter()
     history: list[dict[str, Any]] = []
     last: list[Judgement] = []

@@ -17,6 +17,8 @@ from baselines.truth import Judgement, TabularTruth
 from rl_envs.envs.linear_quadratic import LQSystem
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from baselines.compare import Comparison
     from baselines.geron import ErrorCurves
 
@@ -246,4 +248,88 @@ def error_curves_figure(data: ErrorCurves, path: Path) -> None:
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
         ax.legend(fontsize=8)
     fig.suptitle(f"{data.env_id}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
+    _save(fig, path)
+
+
+# ---------------------------------------------------------------------------- sweeps
+def _label(algo: str, variant: str) -> str:
+    return algo if variant == "default" else f"{algo} ({variant})"
+
+
+def _env_axes(n: int, rows: int = 1) -> tuple[plt.Figure, np.ndarray]:
+    fig, axes = plt.subplots(rows, n, figsize=(4.6 * n, 3.4 * rows), squeeze=False)
+    return fig, axes
+
+
+def score_distributions_figure(frame: pd.DataFrame, path: Path, *, seed: int = 0) -> None:
+    """Per env, each algo's run-score distribution: the fraction of its runs whose exact
+    normalised score is at least τ, with 95% bootstrap bands over the runs (rliable's score
+    distribution); at τ = 1 (the exact optimum) it is the fraction that scored optimally,
+    τ = 0 is uniform random."""
+    import pandas as pd
+
+    from baselines.report import bootstrap
+
+    envs = list(dict.fromkeys(frame["env_id"]))
+    fig, axes = _env_axes(len(envs))
+    for ax, env_id in zip(axes[0], envs, strict=True):
+        block = frame[frame["env_id"] == env_id]
+        scores_all = pd.to_numeric(block.get("normalized_score"), errors="coerce")
+        finite = scores_all[np.isfinite(scores_all)] if scores_all is not None else []
+        if len(finite) == 0:
+            ax.text(0.5, 0.5, "no policy learned (prediction)", ha="center", transform=ax.transAxes)
+            ax.set_title(env_id, fontsize=9)
+            continue
+        low = min(0.0, float(np.min(finite)))
+        taus = np.linspace(low, 1.0, 201)
+        for (algo, variant), group in block.groupby(["algo", "variant"], sort=False):
+            x = pd.to_numeric(group["normalized_score"], errors="coerce").to_numpy(float)
+            x = x[np.isfinite(x)]
+            if x.size == 0:
+                continue
+            point, low, high = bootstrap(
+                x[:, None],
+                lambda s, taus=taus: (s[:, 0][:, None] >= taus[None, :] - 1e-9).mean(axis=0),
+                reps=2_000,
+                seed=seed,
+            )
+            (line,) = ax.plot(taus, point, label=f"{_label(algo, variant)}  n={x.size}")
+            ax.fill_between(taus, low, high, color=line.get_color(), alpha=0.2)
+        ax.axvline(1.0, color="k", lw=0.8, ls="--", label="exact optimum")
+        ax.axvline(0.0, color="grey", lw=0.8, ls=":", label="uniform random")
+        ax.set_xlabel("normalised score τ (exact)")
+        ax.set_ylabel("fraction of runs with score ≥ τ")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(env_id, fontsize=9)
+        ax.legend(fontsize=7)
+    _save(fig, path)
+
+
+def sweep_curves_figure(curves: list, path: Path) -> None:
+    """Per env (columns): the IQM across seeds of the exact normalised score (top) and of
+    the value error (bottom) against environment steps, with 95% bootstrap bands; the exact
+    optimum (score 1, error 0) as a dashed line."""
+    envs = list(dict.fromkeys(c.env_id for c in curves))
+    fig, axes = _env_axes(len(envs), rows=2)
+    for column, env_id in enumerate(envs):
+        top, bottom = axes[0, column], axes[1, column]
+        for c in (c for c in curves if c.env_id == env_id):
+            n = next(iter(c.runs.values())).shape[0] if c.runs else 0
+            label = f"{_label(c.algo, c.variant)}  n={n}"
+            for ax, name in ((top, "score"), (bottom, "value_error")):
+                if name not in c.bands:
+                    continue
+                point, low, high = c.bands[name]
+                if name == "value_error":  # log scale: an exact zero sits at the floor
+                    point, low, high = (np.maximum(v, 1e-12) for v in (point, low, high))
+                (line,) = ax.plot(c.steps, point, label=label)
+                ax.fill_between(c.steps, low, high, color=line.get_color(), alpha=0.2)
+        top.axhline(1.0, color="k", lw=0.8, ls="--", label="exact optimum")
+        top.set_ylabel("normalised score, IQM")
+        top.set_title(env_id, fontsize=9)
+        top.legend(fontsize=7)
+        if bottom.lines:
+            bottom.set_yscale("log")
+        bottom.set_ylabel("max |V̂ − V|, IQM (0: exact)")
+        bottom.set_xlabel("environment steps")
     _save(fig, path)

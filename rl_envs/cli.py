@@ -337,6 +337,73 @@ def cmd_lq(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    with _needs_baselines("sweep"):
+        from baselines.sweep import DEFAULT_ROOT, SweepError, load_sweep, run_sweep
+    try:
+        sweep = load_sweep(args.file)
+    except SweepError as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    store = Path(args.out) if args.out else DEFAULT_ROOT / sweep.name
+    if args.dry_run:
+        from baselines.sweep import Store
+
+        done = Store(store).finished()
+        for run in sweep.runs:
+            print(f"{'done' if run.run_id in done else 'todo'}  {run.run_id}  {run.variant}")
+        todo = sum(run.run_id not in done for run in sweep.runs)
+        print(f"{len(sweep.runs)} runs, {todo} to do; store {store}")
+        return 0
+    start = time.perf_counter()
+    try:
+        outcome = run_sweep(
+            sweep,
+            store,
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            progress=not args.no_progress,
+        )
+    except KeyboardInterrupt:
+        print(f"\nrlbasics: interrupted; finished runs are stored in {store}/results; run "
+              "the same command again to do the rest", file=sys.stderr)  # fmt: skip
+        return 130
+    except (ValueError, OSError, RuntimeError, ImportError) as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    ran = len(outcome.ok) + len(outcome.failed)
+    print(
+        f"{sweep.name}: {outcome.total} runs: {outcome.skipped} finished before, {ran} run now "
+        f"({len(outcome.ok)} ok, {len(outcome.failed)} failed) in "
+        f"{time.perf_counter() - start:.1f} s; store {outcome.store}"
+    )
+    if outcome.failed:
+        print(
+            f"{len(outcome.failed)} runs failed (their errors are in their rows); run the same "
+            "command again to retry them",
+            file=sys.stderr,
+        )
+        return 1
+    print(f"next: rlbasics report {outcome.store}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    with _needs_baselines("report"):
+        from baselines.report import write_report
+    try:
+        report = write_report(
+            args.store, out=args.out, reps=args.reps, seed=args.seed, plots=not args.no_plots
+        )
+    except (ValueError, OSError) as exc:
+        raise SystemExit(f"rlbasics: {exc}") from None
+    if args.json:
+        print(report.summary.to_json(orient="records", indent=2))
+        return 0
+    print(report.text)
+    print(f"\nwrote {report.out}/: {', '.join(p.name for p in report.files)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rlbasics", description="Textbook RL environments and their exact solutions."
@@ -447,6 +514,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar (ppo)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_lq)
+
+    p = sub.add_parser(
+        "sweep", help="run envs x algos x seeds from a TOML file into a resumable store"
+    )
+    p.add_argument("file", help="the sweep file (see baselines/sweep.py or the README)")
+    p.add_argument(
+        "--backend", choices=("local", "ray"), default="local",
+        help="local: a process per core (default); ray: Ray tasks",
+    )  # fmt: skip
+    p.add_argument(
+        "--address",
+        default=None,
+        help="ray: ray://HOST:10001 (Ray Client), HOST:6379 (on a cluster node) or auto; "
+        "default: a Ray instance on this machine",
+    )
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--out", default=None, help="the store (default: runs/<the file's name>)")
+    p.add_argument("--dry-run", action="store_true", help="list the runs, run none")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("report", help="IQM, bootstrap CIs and plots of a sweep's store")
+    p.add_argument("store", help="a sweep's store, e.g. runs/my-sweep")
+    p.add_argument("--out", default=None, help="where to write (default: STORE/report)")
+    p.add_argument("--reps", type=int, default=10_000, help="bootstrap resamples (default 10,000)")
+    p.add_argument("--seed", type=int, default=0, help="seeds the bootstrap")
+    p.add_argument("--no-plots", action="store_true", help="tables only")
+    p.add_argument("--json", action="store_true", help="print the summary table as JSON")
+    p.set_defaults(func=cmd_report)
     return parser
 
 

@@ -1,0 +1,277 @@
+"""``rlbasics report``: what a sweep's runs say, with the uncertainty that few seeds leave.
+
+    from baselines.report import write_report
+    report = write_report("runs/my-sweep")      # report/summary.csv, scores.png, curves.png
+    report.summary                              # one row per env x algo x variant
+
+Per env × algo × variant (runs that differ only in the seed), over its finished seeds:
+
+- the interquartile mean (IQM: the mean of the middle 50% of runs, 25% trimmed from each
+  end) of the exact normalised score and of the exact value error ``max |V̂ − V|``, each
+  with a 95% percentile-bootstrap confidence interval over the seeds — the point estimate
+  and interval rliable recommends over the mean or median (Agarwal et al., "Deep RL at the
+  Edge of the Statistical Precipice", NeurIPS 2021), resampled by arch as rliable does;
+- the fraction of seeds whose final greedy policy is optimal (the env's own test: every
+  state's action optimal and the return within 1% of the optimum; LQ: J within 1% of J*;
+  bandit: the best arm on every task), and the median step from which it stayed optimal;
+- plots: the run-score distributions (the fraction of runs scoring above τ, with bootstrap
+  bands, τ = 1 being the exact optimum) and the learning curves (IQM across seeds of the
+  score and the value error at every evaluation, 95% bootstrap bands, the optimum as a line).
+
+Every number is a statistic of exact numbers: each run's score and error come from exact
+policy evaluation on the env's model (``compare``), none from rollouts. A prediction
+learner (td0, mc) has no policy: its score is blank and its error is ``max |V̂ − v_π|``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+#: The two per-run numbers the report aggregates, and what the tables call them.
+METRICS = {"normalized_score": "score", "value_error_max": "value_error"}
+#: Runs of one group differ only in the seed.
+GROUP = ["env_id", "algo", "variant"]
+CONFIDENCE = 0.95
+
+
+def iqm(scores: Any) -> float:
+    """The interquartile mean: with n runs, the mean of the sorted runs ``k .. n − k − 1``
+    where ``k = ⌊n / 4⌋`` — rliable's ``aggregate_iqm`` (scipy's ``trim_mean(x, 0.25)``),
+    without scipy's per-call overhead, which would dominate a bootstrap's 10^4 calls."""
+    x = np.sort(np.asarray(scores, dtype=float), axis=None)
+    cut = int(0.25 * x.size)
+    return float(x[cut : x.size - cut].mean())
+
+
+def bootstrap(scores: np.ndarray, statistic: Any, *, reps: int, seed: int) -> tuple[Any, ...]:
+    """``(point, low, high)`` of ``statistic`` (an array of runs along axis 0 → an array)
+    and its 95% percentile-bootstrap interval over the runs: arch's ``IIDBootstrap``,
+    ``reps`` resamples from ``default_rng(seed)``, the same numbers on every call.
+
+    This is rliable's interval (``get_interval_estimates``, percentile method, runs
+    resampled within the one task) computed by the library rliable itself calls; rliable
+    1.2's own resampler ignores its ``random_state`` and draws from the global
+    ``np.random``, so its intervals change from call to call.
+    """
+    from arch.bootstrap import IIDBootstrap
+
+    scores = np.asarray(scores, dtype=float)
+    point = np.asarray(statistic(scores), dtype=float)
+    if scores.shape[0] < 2:  # one run: nothing to resample; the interval is the point
+        return point, point.copy(), point.copy()
+    sampler = IIDBootstrap(scores, seed=np.random.default_rng(seed))
+    interval = sampler.conf_int(statistic, reps=reps, method="percentile", size=CONFIDENCE)
+    return point, interval[0], interval[1]
+
+
+def iqm_interval(scores: Any, *, reps: int = 10_000, seed: int = 0) -> tuple[float, ...]:
+    """``(IQM, low, high)``: the IQM of ``scores`` (one per seed) and its 95% percentile
+    bootstrap interval (:func:`bootstrap`); NaNs (a metric a run does not have) are left
+    out, and no scores give NaNs."""
+    x = np.asarray(scores, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return (np.nan, np.nan, np.nan)
+    point, low, high = bootstrap(x[:, None], lambda s: np.array([iqm(s)]), reps=reps, seed=seed)
+    return float(point[0]), float(low[0]), float(high[0])
+
+
+def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.DataFrame:
+    """One row per env × algo × variant of :func:`~baselines.sweep.load_results`' table:
+    ``runs`` (finished), ``failed``, ``seeds``, ``score_iqm``/``_low``/``_high``,
+    ``value_error_iqm``/``_low``/``_high``, ``optimal_runs``, ``optimal_fraction``,
+    ``steps_to_optimal_median`` and the env's exact ``return_optimal``."""
+    if frame.empty:
+        raise ValueError("the store has no runs yet")
+    rows = []
+    for (env_id, algo, variant), group in frame.groupby(GROUP, sort=False):
+        ok = group[group["status"] == "ok"]
+        row: dict[str, Any] = {
+            "env_id": env_id,
+            "algo": algo,
+            "variant": variant,
+            "runs": len(ok),
+            "failed": int((group["status"] != "ok").sum()),
+            "seeds": sorted(int(s) for s in ok["seed"]),
+        }
+        for key, name in METRICS.items():
+            values = _column(ok, key)
+            point, low, high = iqm_interval(values, reps=reps, seed=seed)
+            row.update({f"{name}_iqm": point, f"{name}_low": low, f"{name}_high": high})
+        reached = ok["steps_to_optimal"].notna() if len(ok) else pd.Series(dtype=bool)
+        row["optimal_runs"] = int(reached.sum())
+        row["optimal_fraction"] = float(reached.mean()) if len(ok) else np.nan
+        steps = ok.loc[reached, "steps_to_optimal"] if len(ok) else []
+        row["steps_to_optimal_median"] = float(np.median(steps)) if len(steps) else np.nan
+        row["return_optimal"] = _first(ok, "return_optimal")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _column(frame: pd.DataFrame, key: str) -> np.ndarray:
+    if key not in frame:
+        return np.full(len(frame), np.nan)
+    return pd.to_numeric(frame[key], errors="coerce").to_numpy(dtype=float)
+
+
+def _first(frame: pd.DataFrame, key: str) -> float:
+    values = _column(frame, key)
+    values = values[np.isfinite(values)]
+    return float(values[0]) if values.size else np.nan
+
+
+@dataclass(frozen=True)
+class Curves:
+    """One group's learning curves on a common step grid: per metric ``(IQM, low, high)``
+    arrays, and the per-run values they summarise (runs × steps)."""
+
+    env_id: str
+    algo: str
+    variant: str
+    steps: np.ndarray
+    runs: dict[str, np.ndarray] = field(default_factory=dict)
+    bands: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+
+def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) -> list[Curves]:
+    """Per group, the IQM across seeds of each metric at every evaluation step, with 95%
+    pointwise percentile-bootstrap bands (rliable, as for its sample-efficiency curves).
+    Runs evaluated at different steps (PPO rounds budgets up to whole rollouts) are
+    interpolated onto the first run's steps, up to the shortest run's last step."""
+    out = []
+    ok = frame[frame["status"] == "ok"]
+    for (env_id, algo, variant), group in ok.groupby(GROUP, sort=False):
+        curves = [c for c in group["curve"] if isinstance(c, list) and c]
+        if not curves:
+            continue
+        end = min(c[-1]["timesteps"] for c in curves)
+        steps = np.array([r["timesteps"] for r in curves[0] if r["timesteps"] <= end], float)
+        result = Curves(env_id, algo, variant, steps)
+        for key, name in METRICS.items():
+            if not all(key in r for c in curves for r in c):
+                continue
+            table = np.array(
+                [
+                    np.interp(steps, [r["timesteps"] for r in c], [float(r[key]) for r in c])
+                    for c in curves
+                ]
+            )
+            result.runs[name] = table
+            result.bands[name] = bootstrap(
+                table[:, None, :], _iqm_per_step, reps=reps, seed=seed
+            )  # (runs, tasks, steps), as rliable's sample-efficiency curves
+        out.append(result)
+    return out
+
+
+def _iqm_per_step(scores: np.ndarray) -> np.ndarray:
+    """IQM over runs (axis 0) of a (runs, 1, steps) array, at every step."""
+    x = np.sort(scores[:, 0, :], axis=0)
+    cut = int(0.25 * x.shape[0])
+    return x[cut : x.shape[0] - cut].mean(axis=0)
+
+
+# ---------------------------------------------------------------------------- text
+def format_summary(summary: pd.DataFrame) -> str:
+    """The summary as a text table, one block per env."""
+
+    def interval(row: pd.Series, name: str, digits: int) -> str:
+        if not np.isfinite(row[f"{name}_iqm"]):
+            return "—"
+        return (
+            f"{row[f'{name}_iqm']:.{digits}f} "
+            f"[{row[f'{name}_low']:.{digits}f}, {row[f'{name}_high']:.{digits}f}]"
+        )
+
+    lines = []
+    for env_id, block in summary.groupby("env_id", sort=False):
+        optimum = block["return_optimal"].iloc[0]
+        lines.append(
+            f"{env_id}   (exact optimal return {optimum:.6g})" if np.isfinite(optimum) else env_id
+        )
+        header = (
+            f"  {'algo':14s} {'variant':28s} {'runs':>5s}  {'score IQM [95% CI]':24s} "
+            f"{'value error IQM [95% CI]':27s} {'optimal':>8s} {'from step':>10s}"
+        )
+        lines.append(header)
+        for _, row in block.iterrows():
+            runs = f"{row['runs']}" + (f"+{row['failed']}✗" if row["failed"] else "")
+            optimal = f"{row['optimal_runs']}/{row['runs']}" if row["runs"] else "—"
+            since = row["steps_to_optimal_median"]
+            lines.append(
+                f"  {row['algo']:14s} {_short(row['variant'], 28):28s} {runs:>5s}  "
+                f"{interval(row, 'score', 4):24s} {interval(row, 'value_error', 4):27s} "
+                f"{optimal:>8s} {'—' if not np.isfinite(since) else f'{since:.0f}':>10s}"
+            )
+        lines.append("")
+    lines.append(
+        "score: exact normalised score of the final greedy policy (1 optimal, 0 uniform "
+        "random); value error: max |V̂ − V| (exact); IQM over seeds with a 95% percentile "
+        "bootstrap CI; optimal: seeds whose final greedy policy is optimal; from step: "
+        "median step from which it stayed optimal; ✗: failed runs, not counted"
+    )
+    return "\n".join(lines)
+
+
+def _short(text: str, width: int) -> str:
+    return text if len(text) <= width else text[: width - 1] + "…"
+
+
+# ---------------------------------------------------------------------------- files
+@dataclass(frozen=True)
+class Report:
+    """What :func:`write_report` made."""
+
+    out: Path
+    summary: pd.DataFrame
+    text: str
+    files: tuple[Path, ...]
+
+
+def write_report(
+    store: str | Path,
+    *,
+    out: str | Path | None = None,
+    reps: int = 10_000,
+    seed: int = 0,
+    plots: bool = True,
+) -> Report:
+    """Summarise a sweep's store into ``out`` (default ``STORE/report``): ``summary.csv``,
+    ``summary.txt`` and, unless ``plots`` is False, ``scores.png`` and ``curves.png``."""
+    from baselines.compare import atomic_write, check_writable
+    from baselines.sweep import load_results
+
+    if not isinstance(reps, int) or reps < 1:
+        raise ValueError(f"reps must be a positive integer, got {reps!r}")
+    store = Path(store)
+    frame = load_results(store)
+    summary = summarize(frame, reps=reps, seed=seed)
+    text = format_summary(summary)
+    failed = frame[frame["status"] != "ok"]
+    if len(failed):
+        text += f"\n\n{len(failed)} failed runs:\n" + "\n".join(
+            f"  {r.run_id}: {r.error}" for r in failed.itertuples()
+        )
+    out = check_writable(store / "report" if out is None else out)
+    files = [out / "summary.csv", out / "summary.txt"]
+    atomic_write(files[0], lambda p: summary.to_csv(p, index=False))
+    atomic_write(files[1], lambda p: p.write_text(text + "\n"))
+    if plots and (frame["status"] == "ok").any():
+        from baselines import plots as figures
+
+        ok = frame[frame["status"] == "ok"]
+        scores = out / "scores.png"
+        atomic_write(scores, lambda p: figures.score_distributions_figure(ok, p, seed=seed))
+        curves = learning_curves(frame, reps=min(reps, 2_000), seed=seed)
+        if curves:
+            path = out / "curves.png"
+            atomic_write(path, lambda p: figures.sweep_curves_figure(curves, p))
+            files += [scores, path]
+        else:
+            files.append(scores)
+    return Report(out=out, summary=summary, text=text, files=tuple(files))

@@ -1,0 +1,734 @@
+"""Sweeps: many :func:`~baselines.compare.compare` runs, on this machine's cores or a Ray
+cluster, into a store that a rerun resumes.
+
+    rlbasics sweep sweep.toml                      # a process per core (the default)
+    rlbasics sweep sweep.toml --backend ray --address ray://head:10001
+    rlbasics report runs/my-sweep                  # see baselines.report
+
+The sweep file (TOML) names envs × algos × seeds, and optionally budgets and hyperparameter
+overrides; a list of budgets or of values of one hyperparameter is swept too::
+
+    name = "tabular"                    # the store: runs/tabular (default: the file's stem)
+    seeds = 10                          # seeds 0..9, or a list such as [0, 1, 7]
+
+    [[grid]]                            # one product of runs; a file may have several
+    envs = ["RLBasics/GridWorld-v0", "RLBasics/RobotRoom-v0"]
+    algos = ["q-learning", "sarsa"]
+    timesteps = 20000                   # or a list: one run per budget
+
+    [grid.hyperparams.q-learning]       # overrides of the shipped entry, per algo
+    alpha = [0.1, 0.5]                  # a list: one run per value ([[64, 64]]: one list)
+
+Keys at the top level (other than ``name`` and ``grid``) are defaults for every ``[[grid]]``;
+a file without ``[[grid]]`` is one product of its top-level keys. Every env, algo and
+hyperparameter name, and every (env, algo) pair, is checked (:func:`~baselines.compare.
+plan_run`) before any run starts; an error names the file's line and the valid values.
+
+The store, one directory per sweep::
+
+    sweep.toml                the file of the last sweep run into it
+    results/<run_id>.json     one row per run, written atomically when the run ends
+    report/                   what ``rlbasics report`` writes
+
+A row holds every key of ``compare --json`` (the learning curve included), ``config`` (what
+the sweep file asked for), ``status`` ("ok" or "failed"; a failed row has ``error`` and
+``traceback``), ``run_id``, ``variant``, the host and the times. A run's id is a digest of
+its config, so a rerun of the same file skips the finished runs and redoes the missing and
+failed ones; :func:`load_results` reads the store into one pandas DataFrame.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import itertools
+import json
+import multiprocessing
+import os
+import re
+import socket
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, NoReturn
+
+import rl_envs
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+#: Keys of a ``[[grid]]`` table (and defaults at the top level).
+GRID_KEYS = ("envs", "algos", "seeds", "timesteps", "eval_freq", "tasks", "hyperparams")
+#: Keys only the top level has.
+TOP_KEYS = ("name", "grid")
+#: Where ``rlbasics sweep`` puts a sweep's store unless told: ``runs/<name>``.
+DEFAULT_ROOT = Path("runs")
+BACKENDS = ("local", "ray")
+
+
+class SweepError(ValueError):
+    """A sweep file that cannot run; the message starts with ``file:line:``."""
+
+
+# ---------------------------------------------------------------------------- runs
+@dataclass(frozen=True)
+class RunConfig:
+    """One ``compare`` call of a sweep. ``hyperparams`` are overrides of the shipped entry;
+    None budgets and frequencies mean compare's defaults."""
+
+    env_id: str
+    algo: str
+    seed: int
+    timesteps: int | None = None
+    eval_freq: int | None = None
+    tasks: int | None = None
+    hyperparams: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "env_id": self.env_id,
+            "algo": self.algo,
+            "seed": self.seed,
+            "timesteps": self.timesteps,
+            "eval_freq": self.eval_freq,
+            "tasks": self.tasks,
+            "hyperparams": dict(sorted(self.hyperparams.items())),
+        }
+
+    @property
+    def run_id(self) -> str:
+        """``<env>.<algo>.seed<k>.<digest>``: readable, and equal for equal configs."""
+        digest = hashlib.sha256(_canonical(self.to_dict()).encode()).hexdigest()[:10]
+        env = self.env_id.rsplit("/", 1)[-1]
+        return f"{env}.{self.algo}.seed{self.seed}.{digest}"
+
+    @property
+    def variant(self) -> str:
+        """What sets this run apart from its env, algo and seed (``default`` if nothing):
+        the report's runs of one env, algo and variant differ only in the seed."""
+        parts = [
+            f"{k}={v}"
+            for k, v in (("timesteps", self.timesteps), ("eval_freq", self.eval_freq),
+                         ("tasks", self.tasks))
+            if v is not None
+        ]  # fmt: skip
+        parts += [f"{k}={_canonical(v)}" for k, v in sorted(self.hyperparams.items())]
+        return ", ".join(parts) or "default"
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A checked sweep file: its name, its text and its runs in file order."""
+
+    name: str
+    text: str
+    runs: tuple[RunConfig, ...]
+    source: str = "<sweep>"
+
+
+# ---------------------------------------------------------------------------- the file
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and check a sweep file (see the module docstring)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SweepError(f"{path}: cannot read the sweep file: {exc.strerror}") from None
+    return parse_sweep(text, name=path.stem, source=str(path))
+
+
+def parse_sweep(text: str, *, name: str = "sweep", source: str = "<sweep>") -> Sweep:
+    """Check a sweep file's text and expand it into runs; :class:`SweepError` otherwise."""
+    lines = _Lines(text, source)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        line = re.search(r"line (\d+)", str(exc))
+        raise SweepError(f"{source}:{line.group(1) if line else 1}: not TOML: {exc}") from None
+    _known_keys(data, (*TOP_KEYS, *GRID_KEYS), lines, None, "the top level")
+    name = data.get("name", name)
+    if not isinstance(name, str) or not re.fullmatch(r"[\w.-]+", name) or name in (".", ".."):
+        lines.fail(None, ("name",), f"name must be a folder name ([A-Za-z0-9_.-]), got {name!r}")
+    groups = data.get("grid", [{}])
+    if not isinstance(groups, list) or not all(isinstance(g, dict) for g in groups):
+        lines.fail(None, ("grid",), "grid must be an array of tables: write [[grid]]")
+    defaults = {k: v for k, v in data.items() if k in GRID_KEYS}
+    runs: dict[str, RunConfig] = {}  # by run id: a run two grids name is run once
+    for index, group in enumerate(groups):
+        where = index if "grid" in data else None
+        _known_keys(group, GRID_KEYS, lines, where, f"[[grid]] number {index + 1}")
+        for run in _expand(defaults, group, lines, where):
+            runs.setdefault(run.run_id, run)
+    if not runs:
+        lines.fail(None, (), "the sweep has no runs")
+    return Sweep(name=name, text=text, runs=tuple(runs.values()), source=source)
+
+
+def _known_keys(
+    table: dict[str, Any], keys: Sequence[str], lines: _Lines, where: int | None, what: str
+) -> None:
+    for key in table:
+        if key not in keys:
+            lines.fail(where, (key,), f"unknown key {key!r} in {what}; valid: {', '.join(keys)}")
+
+
+def _expand(
+    defaults: dict[str, Any], group: dict[str, Any], lines: _Lines, where: int | None
+) -> Iterator[RunConfig]:
+    """The runs of one ``[[grid]]``: its keys over the top-level defaults."""
+    from baselines.compare import ALGOS, hyperparameter_names, plan_run
+
+    def get(key: str) -> tuple[Any, int | None]:
+        if key in group:
+            return group[key], where
+        return defaults.get(key), None
+
+    def names(key: str, valid: Sequence[str], what: str) -> tuple[list[str], int | None]:
+        value, at = get(key)
+        if value is None:
+            lines.fail(where, (key,), f"{key} is missing: a list of {what}s")
+        items = [value] if isinstance(value, str) else value
+        if not isinstance(items, list) or not items:
+            lines.fail(at, (key,), f"{key} must be a non-empty list of {what}s, got {value!r}")
+        for item in items:
+            if item not in valid:
+                lines.fail(
+                    at, (key,), f"unknown {what} {item!r} in {key}; valid: {', '.join(valid)}",
+                    value=item,
+                )  # fmt: skip
+        return list(dict.fromkeys(items)), at
+
+    envs, _ = names("envs", rl_envs.ENV_IDS, "env")
+    algos, algos_at = names("algos", ALGOS, "algo")
+    seeds_value, at = get("seeds")
+    if seeds_value is None:
+        lines.fail(where, ("seeds",), "seeds is missing: a count (seeds 0..n-1) or a list")
+    if _is_int(seeds_value) and seeds_value >= 1:
+        seeds = list(range(seeds_value))
+    elif (
+        isinstance(seeds_value, list)
+        and seeds_value
+        and all(_is_int(s) and s >= 0 for s in seeds_value)
+    ):
+        seeds = list(dict.fromkeys(seeds_value))
+    else:
+        lines.fail(
+            at, ("seeds",), f"seeds must be a count >= 1 or a list of seeds >= 0, got "
+            f"{seeds_value!r}"
+        )  # fmt: skip
+    budgets = _positive_ints(get("timesteps"), "timesteps", lines, listable=True)
+    eval_freq = _positive_ints(get("eval_freq"), "eval_freq", lines)[0]
+    tasks = _positive_ints(get("tasks"), "tasks", lines)[0]
+    overrides = _hyperparams(defaults, group, where, lines, ALGOS)
+
+    for algo in algos:
+        table = overrides.get(algo, ({}, None))
+        valid = hyperparameter_names(algo) - {"n_timesteps"}
+        for key in table[0]:
+            if key == "n_timesteps":
+                lines.fail(table[1], ("hyperparams", algo, key), "set the budget with timesteps")
+            if key not in valid:
+                lines.fail(
+                    table[1], ("hyperparams", algo, key),
+                    f"{algo} has no hyperparameter {key!r}; valid: {', '.join(sorted(valid))}",
+                )  # fmt: skip
+        axes = [
+            [(key, v) for v in (value if isinstance(value, list) else [value])]
+            for key, value in sorted(table[0].items())
+        ]
+        for env_id, budget, combo in itertools.product(envs, budgets, itertools.product(*axes)):
+            params = dict(combo)
+            try:  # everything compare checks, before any run starts
+                plan_run(
+                    env_id,
+                    algo=algo,
+                    timesteps=budget,
+                    hyperparams=params,
+                    eval_freq=eval_freq,
+                    tasks=tasks,
+                )
+            except (ValueError, TypeError) as exc:
+                lines.fail(algos_at, ("algos",), f"{env_id} with {algo}: {exc}", value=algo)
+            for seed in seeds:
+                yield RunConfig(env_id, algo, seed, budget, eval_freq, tasks, params)
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _positive_ints(
+    found: tuple[Any, int | None], key: str, lines: _Lines, listable: bool = False
+) -> list[int | None]:
+    value, at = found
+    if value is None:
+        return [None]
+    items = value if listable and isinstance(value, list) else [value]
+    if not items or not all(_is_int(v) and v >= 1 for v in items):
+        allowed = "a positive integer" + (" or a list of them" if listable else "")
+        lines.fail(at, (key,), f"{key} must be {allowed}, got {value!r}")
+    return list(dict.fromkeys(items))
+
+
+def _hyperparams(
+    defaults: dict[str, Any],
+    group: dict[str, Any],
+    where: int | None,
+    lines: _Lines,
+    algos: Sequence[str],
+) -> dict[str, tuple[dict[str, Any], int | None]]:
+    """Per algo: the overrides (the group's keys over the top level's) and where they are."""
+    out: dict[str, tuple[dict[str, Any], int | None]] = {}
+    for table, at in ((defaults.get("hyperparams"), None), (group.get("hyperparams"), where)):
+        if table is None:
+            continue
+        if not isinstance(table, dict):
+            lines.fail(at, ("hyperparams",), "hyperparams must be a table of algo tables")
+        for algo, params in table.items():
+            if algo not in algos:
+                lines.fail(
+                    at, ("hyperparams", algo),
+                    f"unknown algo {algo!r} in hyperparams; valid: {', '.join(algos)}",
+                )  # fmt: skip
+            if not isinstance(params, dict):
+                lines.fail(
+                    at, ("hyperparams", algo), f"hyperparams.{algo} must be a table of values"
+                )
+            merged = {**out.get(algo, ({}, None))[0], **params}
+            out[algo] = (merged, at)
+    return out
+
+
+class _Lines:
+    """Finds the line of a key in a TOML text, for error messages (tomllib keeps none)."""
+
+    _HEADER = re.compile(r"^\s*\[(\[?)\s*([^\[\]]+?)\s*\]\]?\s*(#.*)?$")
+
+    def __init__(self, text: str, source: str) -> None:
+        self.lines = text.splitlines()
+        self.source = source
+        # (line index, dotted table name, is an array of tables)
+        self.headers = [
+            (i, re.sub(r"\s*\.\s*", ".", m.group(2)).replace('"', ""), bool(m.group(1)))
+            for i, line in enumerate(self.lines)
+            if (m := self._HEADER.match(line))
+        ]
+
+    def _span(self, where: int | None) -> list[int]:
+        """Line indices of the top level (``where`` None) or of the where-th ``[[grid]]``
+        with its sub-tables."""
+        bounds = [*self.headers, (len(self.lines), "", False)]
+        owned: list[int] = []
+        if where is None:
+            owned += range(bounds[0][0])
+        grid = -1
+        for (start, name, array), (end, _, _) in itertools.pairwise(bounds):
+            if name == "grid" and array:
+                grid += 1
+            inside = name == "grid" or name.startswith("grid.")
+            if (where is None and not inside) or (where is not None and inside and grid == where):
+                owned += range(start, end)
+        return owned
+
+    def find(self, where: int | None, path: tuple[str, ...], value: Any = None) -> int:
+        """1-based line of ``path`` (e.g. ``("hyperparams", "q-learning", "alpha")``) in the
+        top level or the where-th grid; the line of ``value`` if a list spans lines."""
+        span = self._span(where)
+        if not span:
+            return 1
+        if not path:
+            return span[0] + 1
+        prefix = "grid." if where is not None else ""
+        hit = None
+        parent = self._table(span, prefix + ".".join(path[:-1])) if len(path) > 1 else span
+        if parent:
+            hit = self._first(parent, rf'^\s*"?{re.escape(path[-1])}"?\s*=')
+        if hit is None:  # a table header of its own: [grid.hyperparams.q-learning]
+            table = self._table(span, prefix + ".".join(path))
+            hit = table[0] if table else None
+        if hit is None:  # dotted keys or an inline table on one line
+            words = r".*".join(rf"(?<![\w-]){re.escape(p)}(?![\w-])" for p in path)
+            hit = self._first(span, words)
+        if hit is None:
+            return self.find(where, path[:-1])
+        if value is not None:  # a list over several lines: the item's own line
+            quoted = json.dumps(value)
+            return next((i + 1 for i in span if i >= hit and quoted in self.lines[i]), hit + 1)
+        return hit + 1
+
+    def _table(self, span: list[int], name: str) -> list[int]:
+        """The lines of the table headed ``[name]`` inside ``span`` (empty if none)."""
+        starts = [i for i, n, _ in self.headers if n == name and i in span]
+        if not starts:
+            return []
+        ends = [i for i, _, _ in self.headers if i > starts[0]] + [len(self.lines)]
+        return [i for i in span if starts[0] <= i < ends[0]]
+
+    def _first(self, span: list[int], pattern: str) -> int | None:
+        regex = re.compile(pattern)
+        return next((i for i in span if regex.search(self.lines[i])), None)
+
+    def fail(
+        self, where: int | None, path: tuple[str, ...], message: str, value: Any = None
+    ) -> NoReturn:
+        raise SweepError(f"{self.source}:{self.find(where, path, value)}: {message}")
+
+
+# ---------------------------------------------------------------------------- one run
+def run_one(config: dict[str, Any]) -> dict[str, Any]:
+    """Run one config (:meth:`RunConfig.to_dict`) and return its row; an exception in the
+    run is recorded in the row, not raised. Runs in a worker process or a Ray task."""
+    from baselines.compare import compare
+
+    cfg = RunConfig(**config)
+    row: dict[str, Any] = {
+        "run_id": cfg.run_id,
+        "variant": cfg.variant,
+        "config": cfg.to_dict(),
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "started_at": _now(),
+    }
+    start = time.perf_counter()
+    try:
+        result = compare(
+            cfg.env_id,
+            algo=cfg.algo,
+            timesteps=cfg.timesteps,
+            seed=cfg.seed,
+            hyperparams=dict(cfg.hyperparams),
+            eval_freq=cfg.eval_freq,
+            tasks=cfg.tasks,
+        )
+    except Exception as exc:  # recorded in the store; the sweep goes on
+        row.update(_failed(cfg, f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+    else:
+        row.update(status="ok", **result.to_dict())
+    row["finished_at"] = _now()
+    row["run_seconds"] = time.perf_counter() - start
+    return row
+
+
+def _failed(cfg: RunConfig, error: str, trace: str = "") -> dict[str, Any]:
+    """A failed row's fields; the config's keys at the top level too, so that a table of
+    rows has env_id, algo and seed in every row."""
+    return {
+        "run_id": cfg.run_id,
+        "variant": cfg.variant,
+        "config": cfg.to_dict(),
+        "status": "failed",
+        "error": error,
+        "traceback": trace,
+        "env_id": cfg.env_id,
+        "algo": cfg.algo,
+        "seed": cfg.seed,
+        "timesteps": cfg.timesteps,
+    }
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+# ---------------------------------------------------------------------------- the store
+class Store:
+    """One sweep's directory: ``results/<run_id>.json`` per run (see the module docstring).
+
+    Rows are written by the process that runs the sweep (never by workers, which may be on
+    other machines): to a temporary file, flushed to disk, then renamed, so a row is either
+    whole or absent.
+    """
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self.results = self.root / "results"
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every stored row, in run-id order (hidden and unreadable files skipped)."""
+        rows = []
+        if not self.results.is_dir():
+            return rows
+        for path in sorted(self.results.glob("*.json")):
+            if path.name.startswith("."):
+                continue  # a temporary file a killed sweep left
+            try:
+                rows.append(json.loads(path.read_text()))
+            except (OSError, json.JSONDecodeError):
+                continue  # not a row this code wrote: the run counts as missing
+        return rows
+
+    def finished(self) -> set[str]:
+        """Run ids with an "ok" row."""
+        return {r["run_id"] for r in self.rows() if r.get("status") == "ok"}
+
+    def write(self, row: dict[str, Any]) -> Path:
+        """Store ``row`` atomically as ``results/<run_id>.json`` (replacing a failed one)."""
+        self.results.mkdir(parents=True, exist_ok=True)
+        path = self.results / f"{row['run_id']}.json"
+        _write_durably(path, json.dumps(row, indent=1, allow_nan=True) + "\n")
+        return path
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the store for one sweep at a time (another one gets a clear error)."""
+        import fcntl
+
+        self.root.mkdir(parents=True, exist_ok=True)
+        with open(self.root / ".lock", "w") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise RuntimeError(
+                    f"another sweep is writing into {self.root} right now; wait for it or "
+                    "use another --out"
+                ) from None
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _write_durably(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "w") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    with contextlib.suppress(OSError):  # the rename itself survives a power cut
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def load_results(store: str | Path) -> Any:
+    """The store's rows as a pandas DataFrame, one row per run: ``run_id``, ``status``,
+    ``env_id``, ``algo``, ``seed``, ``variant``, every metric of ``compare --json`` as a
+    column, ``curve`` (a list of dicts) and ``config``/``hyperparams`` (dicts)."""
+    import pandas as pd
+
+    root = Path(store)
+    if not (root / "results").is_dir():
+        raise FileNotFoundError(f"{root} is not a sweep store (it has no results/ folder)")
+    rows = Store(root).rows()
+    first = ["run_id", "status", "env_id", "algo", "seed", "variant"]
+    frame = pd.DataFrame(rows)
+    if frame.empty:
+        return pd.DataFrame(columns=first)
+    return frame[first + [c for c in frame.columns if c not in first]]
+
+
+# ---------------------------------------------------------------------------- running
+@dataclass
+class Outcome:
+    """What a sweep did: runs finished now, failed now, and skipped (finished before)."""
+
+    store: Path
+    total: int
+    skipped: int
+    ok: list[str] = field(default_factory=list)
+    failed: list[dict[str, Any]] = field(default_factory=list)
+
+
+def run_sweep(
+    sweep: Sweep,
+    store: str | Path,
+    *,
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    progress: bool = True,
+) -> Outcome:
+    """Run every run of ``sweep`` that ``store`` has not finished; store each row as it ends.
+
+    Args:
+        sweep: from :func:`load_sweep`.
+        store: the sweep's directory.
+        backend: ``"local"`` (a process pool on this machine) or ``"ray"`` (Ray tasks).
+        workers: local processes (default: the machine's cores); unused with Ray, which
+            schedules one CPU per run.
+        address: Ray's address: ``ray://HOST:PORT`` (Ray Client), ``HOST:PORT`` (on a
+            cluster node), ``auto``, or None (a Ray instance on this machine for this sweep).
+        progress: a tqdm bar on stderr (runs done / total, ETA).
+
+    A KeyboardInterrupt stops the workers and propagates; finished rows stay stored.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
+    if workers is not None and (not _is_int(workers) or workers < 1):
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if backend == "local" and address is not None:
+        raise ValueError("address is for the ray backend; add --backend ray")
+    store_ = Store(store)
+    with store_.lock():
+        _write_durably(store_.root / "sweep.toml", sweep.text)
+        done = store_.finished()
+        todo = [run for run in sweep.runs if run.run_id not in done]
+        outcome = Outcome(store_.root, len(sweep.runs), len(sweep.runs) - len(todo))
+        if not todo:
+            return outcome
+        bar = _bar(outcome, progress)
+
+        def finished(row: dict[str, Any]) -> None:
+            store_.write(row)
+            if row["status"] == "ok":
+                outcome.ok.append(row["run_id"])
+            else:
+                outcome.failed.append(row)
+                bar.write(f"failed: {row['run_id']}: {row['error']}", file=sys.stderr)
+                bar.set_postfix(failed=len(outcome.failed))
+            bar.update()
+
+        try:
+            if backend == "local":
+                _run_local(todo, workers or os.cpu_count() or 1, finished)
+            else:
+                _run_ray(todo, address, finished)
+        finally:
+            bar.close()
+    return outcome
+
+
+def _bar(outcome: Outcome, progress: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(
+        total=outcome.total,
+        initial=outcome.skipped,
+        desc="runs",
+        unit="run",
+        file=sys.stderr,
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+
+
+def _run_local(
+    todo: list[RunConfig], workers: int, finished: Callable[[dict[str, Any]], None]
+) -> None:
+    """A process pool with at most ``workers`` runs in flight. A worker that dies (killed,
+    out of memory) breaks the pool: the runs in flight are recorded as failed and a new pool
+    takes the rest."""
+    queue = list(reversed(todo))
+    context = multiprocessing.get_context("spawn")  # no fork of a process holding threads
+    while queue:
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=context)
+        running: dict[Future, RunConfig] = {}
+        try:
+            while queue or running:
+                while queue and len(running) < workers:
+                    cfg = queue.pop()
+                    running[pool.submit(run_one, cfg.to_dict())] = cfg
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    row = future.result()  # run_one records its own errors
+                    del running[future]
+                    finished(row)
+        except BrokenProcessPool as exc:
+            for cfg in running.values():
+                finished(
+                    _failed(cfg, f"a worker process died while this run was in flight ({exc})")
+                )
+            pool.shutdown(wait=False, cancel_futures=True)
+            continue
+        except BaseException:  # Ctrl-C: stop the workers now, keep what is stored
+            _terminate(pool)
+            raise
+        pool.shutdown()
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    pool.shutdown(wait=False, cancel_futures=True)
+    processes = getattr(pool, "_processes", None) or {}
+    for process in list(processes.values()):
+        with contextlib.suppress(Exception):
+            process.terminate()
+
+
+# ---------------------------------------------------------------------------- Ray
+def check_ray_address(address: str, timeout: float = 5.0) -> None:
+    """Fail fast, with a clear message, when nothing listens at a Ray address (``ray.init``
+    itself retries for a long time)."""
+    if address in ("auto", "local"):
+        return
+    client = address.startswith("ray://")
+    rest = address.removeprefix("ray://")
+    host, sep, port = rest.rpartition(":")
+    if not sep:
+        host, port = rest, "10001" if client else "6379"  # Ray's default ports
+    if not host or not port.isdigit():
+        raise ValueError(
+            f"--address must be ray://HOST[:PORT], HOST:PORT, auto or local, got {address!r}"
+        )
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as exc:
+        kind = "a Ray Client server (ray start --head serves one on 10001)" if client else (
+            "a Ray head's GCS (ray start --head --port=6379)"
+        )  # fmt: skip
+        raise ConnectionError(
+            f"cannot reach the Ray cluster at {address!r}: {exc.strerror or exc}; nothing "
+            f"answers on {host}:{port}, where {kind} should listen"
+        ) from None
+
+
+def _run_ray(
+    todo: list[RunConfig], address: str | None, finished: Callable[[dict[str, Any]], None]
+) -> None:
+    """One Ray task per run (1 CPU each), results taken as they finish. The driver ships
+    this package's code to the cluster (``runtime_env`` py_modules), so every run uses the
+    code the sweep was started with; its dependencies must be installed there."""
+    try:
+        import ray
+    except ImportError as exc:
+        raise ImportError(
+            f"the ray backend needs Ray ({exc.name} is missing): pip install -c "
+            "constraints.txt -e '.[ray]'"
+        ) from None
+    import baselines
+
+    if address is not None:
+        check_ray_address(address)
+    ray.init(
+        address=address,
+        runtime_env={"py_modules": [rl_envs, baselines]},
+        log_to_driver=False,
+    )
+    try:
+        task = ray.remote(num_cpus=1)(run_one)
+        pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    cfg = pending.pop(ref)
+                    try:
+                        row = ray.get(ref)
+                    except ray.exceptions.RayError as exc:  # the task, not the run, failed
+                        row = _failed(cfg, f"Ray: {type(exc).__name__}: {exc}")
+                    finished(row)
+        except BaseException:
+            for ref in pending:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise
+    finally:
+        ray.shutdown()

@@ -399,6 +399,7 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
         "config": cfg.to_dict(),
         "host": socket.gethostname(),
         "pid": os.getpid(),
+        "rlbasics_version": _version(),
         "started_at": _now(),
     }
     start = time.perf_counter()
@@ -436,6 +437,15 @@ def _failed(cfg: RunConfig, error: str, trace: str = "") -> dict[str, Any]:
         "seed": cfg.seed,
         "timesteps": cfg.timesteps,
     }
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("rlbasics")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown"
 
 
 def _now() -> str:
@@ -622,11 +632,14 @@ def _bar(outcome: Outcome, progress: bool) -> Any:
 
 
 def _run_local(
-    todo: list[RunConfig], workers: int, finished: Callable[[dict[str, Any]], None]
+    todo: list[RunConfig],
+    workers: int,
+    finished: Callable[[dict[str, Any]], None],
+    task: Callable[[dict[str, Any]], dict[str, Any]] = run_one,
 ) -> None:
-    """A process pool with at most ``workers`` runs in flight. A worker that dies (killed,
-    out of memory) breaks the pool: the runs in flight are recorded as failed and a new pool
-    takes the rest."""
+    """``task`` on each config in a process pool with at most ``workers`` runs in flight.
+    A worker that dies (killed, out of memory) breaks the pool: the runs in flight are
+    recorded as failed and a new pool takes the rest."""
     queue = list(reversed(todo))
     context = multiprocessing.get_context("spawn")  # no fork of a process holding threads
     while queue:
@@ -636,7 +649,7 @@ def _run_local(
             while queue or running:
                 while queue and len(running) < workers:
                     cfg = queue.pop()
-                    running[pool.submit(run_one, cfg.to_dict())] = cfg
+                    running[pool.submit(task, cfg.to_dict())] = cfg
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in done:
                     row = future.result()  # run_one records its own errors
@@ -693,9 +706,10 @@ def check_ray_address(address: str, timeout: float = 5.0) -> None:
 def _run_ray(
     todo: list[RunConfig], address: str | None, finished: Callable[[dict[str, Any]], None]
 ) -> None:
-    """One Ray task per run (1 CPU each), results taken as they finish. The driver ships
-    this package's code to the cluster (``runtime_env`` py_modules), so every run uses the
-    code the sweep was started with; its dependencies must be installed there."""
+    """One Ray task per run (1 CPU each), results taken as they finish. The cluster's
+    nodes need rlbasics with its ``baselines`` extra installed (each row records the
+    version that ran it): shipping the code with ``runtime_env`` py_modules breaks Ray
+    Client's per-job server (ray-project/ray#31622; seen here with Ray 2.61)."""
     try:
         import ray
     except ImportError as exc:
@@ -703,15 +717,9 @@ def _run_ray(
             f"the ray backend needs Ray ({exc.name} is missing): pip install -c "
             "constraints.txt -e '.[ray]'"
         ) from None
-    import baselines
-
     if address is not None:
         check_ray_address(address)
-    ray.init(
-        address=address,
-        runtime_env={"py_modules": [rl_envs, baselines]},
-        log_to_driver=False,
-    )
+    ray.init(address=address, log_to_driver=False)
     try:
         task = ray.remote(num_cpus=1)(run_one)
         pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}

@@ -1,0 +1,292 @@
+"""Sweeps: the file is checked before any run (errors name the line and the valid values),
+the store keeps one whole row per run, and a rerun — after a failure, a kill or Ctrl-C —
+ends with every run stored exactly once."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pandas")
+pytest.importorskip("arch")
+
+from baselines.compare import REQUIRED_KEYS
+from baselines.sweep import (
+    RunConfig,
+    Store,
+    SweepError,
+    _run_local,
+    load_results,
+    parse_sweep,
+    run_one,
+    run_sweep,
+)
+
+SWEEP = """\
+name = "demo"
+seeds = 2
+
+[[grid]]
+envs = ["RLBasics/GridWorld-v0",
+        "RLBasics/RobotRoom-v0"]
+algos = ["q-learning", "sarsa"]
+timesteps = [2000, 4000]
+
+[grid.hyperparams.q-learning]
+alpha = [0.1, 0.5]
+
+[[grid]]
+envs = ["RLBasics/LinearQuadratic-v0"]
+algos = ["ppo"]
+timesteps = 2048
+"""
+
+#: Four cheap runs (a fraction of a second each).
+SMALL = """\
+seeds = 2
+envs = ["RLBasics/GridWorld-v0", "RLBasics/RecyclingRobot-v0"]
+algos = ["q-learning"]
+timesteps = 3000
+"""
+
+
+def test_a_sweep_is_the_product_of_its_grids():
+    sweep = parse_sweep(SWEEP, name="ignored")
+    assert sweep.name == "demo"
+    # grid 1: 2 envs x (q-learning: 2 budgets x 2 alphas + sarsa: 2 budgets) x 2 seeds
+    # grid 2: 1 env x 1 algo x 1 budget x 2 seeds
+    assert len(sweep.runs) == 2 * (4 + 2) * 2 + 2
+    q = [r for r in sweep.runs if r.algo == "q-learning"]
+    assert {r.hyperparams["alpha"] for r in q} == {0.1, 0.5}
+    assert {r.timesteps for r in sweep.runs} == {2000, 4000, 2048}
+    assert len({r.run_id for r in sweep.runs}) == len(sweep.runs)
+    # ids are digests of the config: the same file gives the same ids
+    assert [r.run_id for r in parse_sweep(SWEEP).runs] == [r.run_id for r in sweep.runs]
+    run = q[0]
+    assert run.variant == "timesteps=2000, alpha=0.1"
+    assert run.run_id.startswith("GridWorld-v0.q-learning.seed0.")
+
+
+def test_seeds_as_a_list_and_repeated_runs_once():
+    text = SMALL.replace("seeds = 2", "seeds = [3, 7, 3]")
+    text += '\n[[grid]]\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n'
+    runs = parse_sweep(text).runs
+    # the top level is the default of the one [[grid]]: (GridWorld, q-learning) seeds 3, 7
+    assert sorted((r.env_id, r.seed) for r in runs) == [
+        ("RLBasics/GridWorld-v0", 3),
+        ("RLBasics/GridWorld-v0", 7),
+    ]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "line", "message"),
+    [
+        ('"RLBasics/RobotRoom-v0"', '"RLBasics/Nope-v0"', 6, "unknown env 'RLBasics/Nope-v0'"),
+        ('"q-learning", "sarsa"', '"q-learning", "sarsa2"', 7, "valid: dqn, ppo, a2c"),
+        ("alpha =", "alfa =", 11, "q-learning has no hyperparameter 'alfa'; valid: alpha"),
+        ("[grid.hyperparams.q-learning]", "[grid.hyperparams.qlearn]", 10, "unknown algo"),
+        ('algos = ["ppo"]', 'algos = ["dqn"]', 15, "dqn needs Discrete actions"),
+        ('algos = ["ppo"]', 'algos = ["sarsa"]', 15, "sarsa is a tabular learner"),
+        ("seeds = 2", "sedes = 2", 2, "unknown key 'sedes' in the top level; valid: name"),
+        ("timesteps = 2048", "timestep = 2048", 16, "unknown key 'timestep' in [[grid]] number 2"),
+        ("seeds = 2", "seeds = 0", 2, "seeds must be a count >= 1"),
+        ("timesteps = 2048", "timesteps = -3", 16, "timesteps must be a positive integer"),
+        ("alpha = [0.1, 0.5]", "n_timesteps = 5", 11, "set the budget with timesteps"),
+        ('name = "demo"', 'name = "../up"', 1, "name must be a folder name"),
+        ('name = "demo"', 'name = "demo', 1, "not TOML"),
+    ],
+)
+def test_a_bad_sweep_file_names_the_line_and_the_valid_values(old, new, line, message):
+    assert old in SWEEP
+    with pytest.raises(SweepError) as info:
+        parse_sweep(SWEEP.replace(old, new), source="sweep.toml")
+    text = str(info.value)
+    assert text.startswith(f"sweep.toml:{line}: "), text
+    assert message in text
+
+
+def test_a_bad_sweep_starts_no_run(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(SMALL.replace('"q-learning"', '"qlearning"'))
+    store = tmp_path / "store"
+    proc = subprocess.run(
+        [sys.executable, "-m", "rl_envs.cli", "sweep", str(path), "--out", str(store)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode != 0
+    assert f"{path}:3: unknown algo 'qlearning' in algos; valid:" in proc.stderr
+    assert not store.exists()
+
+
+def test_a_local_sweep_stores_one_row_per_run_and_a_rerun_skips_them(tmp_path):
+    sweep = parse_sweep(SMALL)
+    outcome = run_sweep(sweep, tmp_path / "s", workers=2, progress=False)
+    assert (outcome.total, outcome.skipped, len(outcome.ok), outcome.failed) == (4, 0, 4, [])
+    rows = Store(tmp_path / "s").rows()
+    assert sorted(r["run_id"] for r in rows) == sorted(r.run_id for r in sweep.runs)
+    for row in rows:
+        assert row["status"] == "ok"
+        assert set(REQUIRED_KEYS) <= set(row)
+        assert row["config"]["seed"] == row["seed"]
+        assert row["curve"] and row["curve"][-1]["timesteps"] == 3000
+    assert (tmp_path / "s" / "sweep.toml").read_text() == SMALL
+    again = run_sweep(sweep, tmp_path / "s", workers=2, progress=False)
+    assert (again.skipped, again.ok, again.failed) == (4, [], [])
+    assert Store(tmp_path / "s").rows() == rows  # untouched
+
+
+def test_results_load_into_pandas_with_one_call(tmp_path):
+    sweep = parse_sweep(SMALL)
+    run_sweep(sweep, tmp_path / "s", workers=1, progress=False)
+    frame = load_results(tmp_path / "s")
+    assert len(frame) == 4
+    assert list(frame.columns[:6]) == ["run_id", "status", "env_id", "algo", "seed", "variant"]
+    assert set(REQUIRED_KEYS) <= set(frame.columns)
+    assert frame["normalized_score"].between(-10, 1 + 1e-9).all()
+    assert frame.groupby("env_id")["seed"].apply(sorted).to_dict() == {
+        "RLBasics/GridWorld-v0": [0, 1],
+        "RLBasics/RecyclingRobot-v0": [0, 1],
+    }
+    with pytest.raises(FileNotFoundError, match="not a sweep store"):
+        load_results(tmp_path / "nothing")
+
+
+def test_a_failed_run_is_recorded_and_retried_by_a_rerun(tmp_path):
+    # alpha = -1 passes the name checks and fails inside the learner
+    text = SMALL + "\n[hyperparams.q-learning]\nalpha = [0.5, -1.0]\n"
+    sweep = parse_sweep(text)
+    outcome = run_sweep(sweep, tmp_path / "s", workers=2, progress=False)
+    assert len(outcome.ok) == 4 and len(outcome.failed) == 4
+    failed = outcome.failed[0]
+    assert failed["status"] == "failed"
+    assert "alpha must be in (0.0, 1.0], got -1.0" in failed["error"]
+    assert "Traceback" in failed["traceback"]
+    frame = load_results(tmp_path / "s")
+    assert sorted(frame["status"]) == ["failed"] * 4 + ["ok"] * 4
+    assert frame.loc[frame["status"] == "failed", "env_id"].notna().all()
+    again = run_sweep(sweep, tmp_path / "s", workers=2, progress=False)
+    assert (again.skipped, len(again.ok), len(again.failed)) == (4, 0, 4)  # only those redone
+    assert len(Store(tmp_path / "s").rows()) == 8
+
+
+def _dies_on_seed_1(config: dict) -> dict:
+    if config["seed"] == 1:
+        os._exit(9)  # as if killed: the pool breaks
+    return run_one(config)
+
+
+def test_a_worker_that_dies_fails_its_run_and_the_sweep_goes_on():
+    runs = list(parse_sweep(SMALL.replace("seeds = 2", "seeds = 3")).runs)
+    rows = []
+    _run_local(runs, 1, rows.append, task=_dies_on_seed_1)
+    by_seed = {}
+    for row in rows:
+        by_seed.setdefault(row["config"]["seed"], []).append(row["status"])
+    assert by_seed == {0: ["ok", "ok"], 1: ["failed", "failed"], 2: ["ok", "ok"]}
+    assert all("worker process died" in r["error"] for r in rows if r["status"] == "failed")
+
+
+def test_rows_are_whole_or_absent(tmp_path):
+    store = Store(tmp_path)
+    cfg = RunConfig("RLBasics/GridWorld-v0", "q-learning", 0)
+    with pytest.raises(TypeError):  # not JSON: nothing may be left behind
+        store.write({"run_id": cfg.run_id, "status": "ok", "bad": object()})
+    assert list(store.results.iterdir()) == []
+    # what a kill during a write leaves (a hidden temporary), and a foreign broken file
+    (store.results / f".{cfg.run_id}.json.123.tmp").write_text('{"run_id": "x", "sta')
+    (store.results / "broken.json").write_text('{"run_id": "y", "sta')
+    assert store.rows() == [] and store.finished() == set()
+
+
+def test_one_sweep_at_a_time_per_store(tmp_path):
+    with (
+        Store(tmp_path).lock(),
+        pytest.raises(RuntimeError, match="another sweep is writing into"),
+    ):
+        run_sweep(parse_sweep(SMALL), tmp_path, progress=False)
+
+
+def test_bad_arguments(tmp_path):
+    sweep = parse_sweep(SMALL)
+    with pytest.raises(ValueError, match=r"backend must be one of \['local', 'ray'\]"):
+        run_sweep(sweep, tmp_path, backend="slurm")
+    with pytest.raises(ValueError, match="workers must be a positive integer"):
+        run_sweep(sweep, tmp_path, workers=0)
+    with pytest.raises(ValueError, match="address is for the ray backend"):
+        run_sweep(sweep, tmp_path, address="ray://127.0.0.1:1")
+
+
+# ---------------------------------------------------------------------------- kill, resume
+SLOW_ENOUGH = """\
+seeds = 8
+envs = ["RLBasics/GridWorld-v0"]
+algos = ["q-learning"]
+timesteps = 40000
+"""
+
+
+def _start(file: Path, store: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "rl_envs.cli",
+            "sweep",
+            str(file),
+            "--out",
+            str(store),
+            "--workers",
+            "1",
+            "--no-progress",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a terminal gives it
+    )
+
+
+def _wait_for_rows(store: Path, n: int, proc: subprocess.Popen, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while len(list((store / "results").glob("*.json"))) < n:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the sweep made no progress"
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["kill", "ctrl-c"])
+def test_an_interrupted_sweep_resumes_and_runs_every_run_exactly_once(tmp_path, sig):
+    file = tmp_path / "sweep.toml"
+    file.write_text(SLOW_ENOUGH)
+    store = tmp_path / "store"
+    proc = _start(file, store)
+    _wait_for_rows(store, 3, proc)
+    os.killpg(proc.pid, sig)  # the sweep and its workers, as Ctrl-C in a terminal
+    _, err = proc.communicate(timeout=60)
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130
+        assert "interrupted; finished runs are stored" in err
+    first = {r["run_id"]: r for r in Store(store).rows()}
+    assert 3 <= len(first) < 8
+    assert all(r["status"] == "ok" for r in first.values())
+
+    proc = _start(file, store)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert f"{len(first)} finished before, {8 - len(first)} run now (" in out
+    rows = Store(store).rows()
+    expected = sorted(r.run_id for r in parse_sweep(SLOW_ENOUGH).runs)
+    assert sorted(r["run_id"] for r in rows) == expected
+    files = sorted(p.name for p in (store / "results").iterdir())
+    assert files == sorted(f"{i}.json" for i in expected)  # no temporaries left
+    for row in rows:  # the rows of the first sweep were not redone
+        if row["run_id"] in first:
+            assert row == first[row["run_id"]]

@@ -13,9 +13,6 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("pandas")
-pytest.importorskip("arch")
-
 from baselines.compare import REQUIRED_KEYS
 from baselines.sweep import (
     RunConfig,

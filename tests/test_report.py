@@ -1,0 +1,154 @@
+"""The sweep report's statistics against direct computations on fixed tables: the IQM is
+rliable's (scipy's 25% trimmed mean), and the bootstrap interval is the exact bootstrap
+distribution's 2.5% and 97.5% quantiles, found by enumerating every resample."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.stats import trim_mean
+
+from baselines.report import (
+    format_summary,
+    iqm,
+    iqm_interval,
+    learning_curves,
+    summarize,
+    write_report,
+)
+from baselines.sweep import Store
+
+#: Five seeds' scores; enumerating all 5^5 resamples gives the exact bootstrap distribution.
+SCORES = [0.2, 0.5, 0.6, 0.9, 1.0]
+ERRORS = [0.04, 0.01, 0.3, 0.02, 0.0]
+
+
+def exact_bootstrap(x: list[float], p: float) -> tuple[float, float, float]:
+    """The ``p`` quantile of the IQM over all n^n equally likely resamples, and how far
+    the CDF is from ``p`` just below and at it (the margins a Monte Carlo estimate needs
+    to land on the same value)."""
+    n = len(x)
+    resamples = np.sort(np.asarray(x)[np.array(list(itertools.product(range(n), repeat=n)))])
+    cut = n // 4
+    values, counts = np.unique(np.round(resamples[:, cut : n - cut].mean(axis=1), 12),
+                               return_counts=True)  # fmt: skip
+    cdf = np.cumsum(counts) / counts.sum()
+    i = int(np.searchsorted(cdf, p))
+    return float(values[i]), p - (cdf[i - 1] if i else 0.0), cdf[i] - p
+
+
+@pytest.mark.parametrize("n", range(1, 13))
+def test_iqm_is_rliables_trimmed_mean(n):
+    x = np.random.default_rng(n).normal(size=n)
+    assert iqm(x) == pytest.approx(trim_mean(x, 0.25), abs=1e-14)
+    if n % 4 == 0:  # the mean of the middle half, by hand
+        assert iqm(x) == pytest.approx(np.sort(x)[n // 4 : 3 * n // 4].mean(), abs=1e-14)
+
+
+def test_the_interval_is_the_exact_bootstrap_quantiles():
+    low, *below = exact_bootstrap(SCORES, 0.025)
+    high, *above = exact_bootstrap(SCORES, 0.975)
+    # 50,000 resamples estimate a CDF to ±0.0007 (1 sd): these margins put both estimated
+    # quantiles on the exact values
+    assert min(*below, *above) > 0.004
+    point, lo, hi = iqm_interval(SCORES, reps=50_000, seed=0)
+    assert point == pytest.approx((0.5 + 0.6 + 0.9) / 3, abs=1e-12)
+    assert (lo, hi) == pytest.approx((low, high), abs=1e-12)
+    assert (low, high) == pytest.approx((0.3, 0.9 + 0.1 / 1.5), abs=1e-12)
+    # reproducible: the same seed, the same interval
+    assert iqm_interval(SCORES, reps=2_000, seed=3) == iqm_interval(SCORES, reps=2_000, seed=3)
+
+
+def test_degenerate_inputs():
+    assert iqm_interval([0.7]) == (0.7, 0.7, 0.7)
+    assert all(np.isnan(iqm_interval([None, np.nan])))
+    assert iqm_interval([0.2, np.nan, 0.5, 0.6, 0.9, 1.0], reps=500) == iqm_interval(
+        SCORES, reps=500
+    )  # a run without the metric is left out
+
+
+def _curve(score: float, error: float) -> list[dict]:
+    """Three evaluations rising linearly to the final values."""
+    return [
+        {
+            "timesteps": t,
+            "normalized_score": score * t / 100,
+            "value_error_max": error + 1 - t / 100,
+        }
+        for t in (0, 50, 100)
+    ]
+
+
+def _table() -> pd.DataFrame:
+    rows = []
+    for i, (score, error) in enumerate(zip(SCORES, ERRORS, strict=True)):
+        rows.append(
+            {"run_id": f"a{i}", "status": "ok", "env_id": "E", "algo": "q-learning", "seed": i,
+             "variant": "default", "normalized_score": score, "value_error_max": error,
+             "steps_to_optimal": 80 if score == 1.0 else None, "return_optimal": 17.5,
+             "curve": _curve(score, error)}
+        )  # fmt: skip
+    rows.append(
+        {"run_id": "a9", "status": "failed", "env_id": "E", "algo": "q-learning", "seed": 9,
+         "variant": "default", "error": "ValueError: boom"}
+    )  # fmt: skip
+    for i in range(8):  # a second group: 8 seeds, 6 optimal
+        rows.append(
+            {"run_id": f"b{i}", "status": "ok", "env_id": "E", "algo": "sarsa", "seed": i,
+             "variant": "alpha=0.5", "normalized_score": 1.0 if i < 6 else 0.5 + i / 100,
+             "value_error_max": 0.1 * i, "steps_to_optimal": 10 * (i + 1) if i < 6 else None,
+             "return_optimal": 17.5, "curve": _curve(1.0, 0.1 * i)}
+        )  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_summary_matches_a_direct_computation():
+    summary = summarize(_table(), reps=50_000, seed=0)
+    a, b = (summary.iloc[i] for i in range(2))
+    assert (a["algo"], a["runs"], a["failed"], a["seeds"]) == ("q-learning", 5, 1, [0, 1, 2, 3, 4])
+    assert a["score_iqm"] == pytest.approx(np.mean([0.5, 0.6, 0.9]), abs=1e-12)
+    assert (a["score_low"], a["score_high"]) == pytest.approx(
+        (exact_bootstrap(SCORES, 0.025)[0], exact_bootstrap(SCORES, 0.975)[0]), abs=1e-12
+    )
+    assert a["value_error_iqm"] == pytest.approx(np.mean([0.01, 0.02, 0.04]), abs=1e-12)
+    assert (a["optimal_runs"], a["optimal_fraction"], a["steps_to_optimal_median"]) == (1, 0.2, 80)
+    assert a["return_optimal"] == 17.5
+    scores_b = [1.0] * 6 + [0.56, 0.57]
+    assert b["score_iqm"] == pytest.approx(trim_mean(scores_b, 0.25), abs=1e-12)
+    assert b["value_error_iqm"] == pytest.approx(np.mean([0.2, 0.3, 0.4, 0.5]), abs=1e-12)
+    assert b["score_low"] <= b["score_iqm"] <= b["score_high"] == 1.0
+    assert (b["optimal_runs"], b["optimal_fraction"], b["steps_to_optimal_median"]) == (
+        6, 0.75, 35.0
+    )  # fmt: skip
+    text = format_summary(summary)
+    assert "0.6667 [0.3000, 0.9667]" in text
+    assert "5+1✗" in text and "1/5" in text and "6/8" in text
+
+
+def test_learning_curves_are_the_iqm_at_every_step():
+    (a, b) = learning_curves(_table(), reps=2_000)
+    np.testing.assert_array_equal(a.steps, [0, 50, 100])
+    point, low, high = a.bands["score"]
+    direct = [trim_mean([s * t / 100 for s in SCORES], 0.25) for t in (0, 50, 100)]
+    np.testing.assert_allclose(point, direct, atol=1e-12)
+    assert np.all(low <= point + 1e-12) and np.all(point <= high + 1e-12)
+    assert a.runs["value_error"].shape == (5, 3)
+    np.testing.assert_allclose(b.bands["score"][0], [0.0, 0.5, 1.0], atol=1e-12)
+
+
+def test_write_report_from_a_store(tmp_path):
+    store = Store(tmp_path / "s")
+    for row in _table().to_dict("records"):
+        store.write({k: v for k, v in row.items() if not (isinstance(v, float) and np.isnan(v))})
+    report = write_report(tmp_path / "s", reps=2_000)
+    names = sorted(p.name for p in report.files)
+    assert names == ["curves.png", "scores.png", "summary.csv", "summary.txt"]
+    assert all(p.stat().st_size > 0 for p in report.files)
+    assert "1 failed runs:\n  a9: ValueError: boom" in report.text
+    csv = pd.read_csv(report.out / "summary.csv")
+    assert list(csv["runs"]) == [5, 8]
+    with pytest.raises(ValueError, match="reps must be a positive integer"):
+        write_report(tmp_path / "s", reps=0)

@@ -587,6 +587,8 @@ def run_sweep(
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     if backend == "local" and address is not None:
         raise ValueError("address is for the ray backend; add --backend ray")
+    if backend == "ray" and address is not None:
+        check_ray_address(address)
     store_ = Store(store)
     with store_.lock():
         _write_durably(store_.root / "sweep.toml", sweep.text)
@@ -717,9 +719,17 @@ def _run_ray(
             f"the ray backend needs Ray ({exc.name} is missing): pip install -c "
             "constraints.txt -e '.[ray]'"
         ) from None
-    if address is not None:
-        check_ray_address(address)
-    ray.init(address=address, log_to_driver=False)
+    for attempt in range(1, 4):
+        try:
+            ray.init(address=address, log_to_driver=False)
+            break
+        except ConnectionAbortedError as exc:
+            # Ray Client's proxy sometimes loses the per-driver server it forks ("Starting
+            # Ray client server failed", seen here with Ray 2.61 on a fresh head); a new
+            # connection gets a new one
+            if attempt == 3 or "Starting Ray client server failed" not in str(exc):
+                raise
+            print(f"rlbasics: Ray Client connection failed, retrying ({exc})", file=sys.stderr)
     try:
         task = ray.remote(num_cpus=1)(run_one)
         pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}

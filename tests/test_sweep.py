@@ -4,6 +4,7 @@ ends with every run stored exactly once."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -287,3 +288,31 @@ def test_an_interrupted_sweep_resumes_and_runs_every_run_exactly_once(tmp_path, 
     for row in rows:  # the rows of the first sweep were not redone
         if row["run_id"] in first:
             assert row == first[row["run_id"]]
+
+
+def test_the_commands(tmp_path, capsys):
+    from rl_envs.cli import main
+
+    file = tmp_path / "small.toml"
+    file.write_text(SMALL)
+    store = tmp_path / "store"
+    assert main(["sweep", str(file), "--out", str(store), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("todo  ") == 4 and f"4 runs, 4 to do; store {store}" in out
+    assert not store.exists()
+    assert main(["sweep", str(file), "--out", str(store), "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "small: 4 runs: 0 finished before, 4 run now (4 ok, 0 failed)" in out
+    assert f"next: rlbasics report {store}" in out
+    assert main(["report", str(store), "--reps", "500"]) == 0
+    out = capsys.readouterr().out
+    assert "RLBasics/GridWorld-v0   (exact optimal return 17.3286)" in out
+    assert "q-learning" in out and "score IQM [95% CI]" in out
+    assert "wrote" in out and "scores.png" in out and "curves.png" in out
+    assert main(["report", str(store), "--reps", "500", "--json", "--no-plots"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["runs"] for r in rows] == [2, 2]
+    with pytest.raises(SystemExit, match="not a sweep store"):
+        main(["report", str(tmp_path / "nothing")])
+    with pytest.raises(SystemExit, match="cannot read the sweep file"):
+        main(["sweep", str(tmp_path / "missing.toml")])

@@ -173,6 +173,9 @@ def parse_sweep(text: str, *, name: str = "sweep", source: str = "<sweep>") -> S
             runs.setdefault(run.run_id, run)
     if not runs:
         lines.fail(None, (), "the sweep has no runs")
+    used = {run.algo for run in runs.values()}
+    for algo in (defaults.get("hyperparams") or {}).keys() - used:
+        lines.fail(None, ("hyperparams", algo), f"hyperparams for {algo}, which no grid runs")
     return Sweep(name=name, text=text, runs=tuple(runs.values()), source=source)
 
 
@@ -232,6 +235,13 @@ def _expand(
     eval_freq = _positive_ints(get("eval_freq"), "eval_freq", lines)[0]
     tasks = _positive_ints(get("tasks"), "tasks", lines)[0]
     overrides = _hyperparams(defaults, group, where, lines, ALGOS)
+    for algo in group.get("hyperparams") or {}:
+        if algo not in algos:  # settings that would silently do nothing
+            lines.fail(
+                where, ("hyperparams", algo),
+                f"hyperparams for {algo}, which this grid does not run (algos: "
+                f"{', '.join(algos)})",
+            )  # fmt: skip
 
     for algo in algos:
         table = overrides.get(algo, ({}, None))

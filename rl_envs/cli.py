@@ -7,6 +7,7 @@ import argparse
 import ast
 import contextlib
 import json
+import signal
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -355,6 +356,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"{len(sweep.runs)} runs, {todo} to do; store {store}")
         return 0
     start = time.perf_counter()
+
+    def stop(signum: int, frame: Any) -> None:  # `kill`: stop as Ctrl-C does, store intact
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)
     try:
         outcome = run_sweep(
             sweep,

@@ -71,6 +71,11 @@ def test_a_sweep_is_the_product_of_its_grids():
     assert run.run_id.startswith("GridWorld-v0.q-learning.seed0.")
 
 
+def test_top_level_hyperparams_for_no_grid_are_refused():
+    with pytest.raises(SweepError, match=r"s.toml:6: hyperparams for sarsa, which no grid runs"):
+        parse_sweep(SMALL + "\n[hyperparams.sarsa]\nalpha = 0.2\n", source="s.toml")
+
+
 def test_seeds_as_a_list_and_repeated_runs_once():
     text = SMALL.replace("seeds = 2", "seeds = [3, 7, 3]")
     text += '\n[[grid]]\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n'
@@ -97,6 +102,7 @@ def test_seeds_as_a_list_and_repeated_runs_once():
         ("timesteps = 2048", "timesteps = -3", 16, "timesteps must be a positive integer"),
         ("alpha = [0.1, 0.5]", "n_timesteps = 5", 11, "set the budget with timesteps"),
         ('name = "demo"', 'name = "../up"', 1, "name must be a folder name"),
+        ('"q-learning", "sarsa"', '"sarsa"', 10, "hyperparams for q-learning, which this grid"),
         ('name = "demo"', 'name = "demo', 1, "not TOML"),
     ],
 )
@@ -260,7 +266,9 @@ def _wait_for_rows(store: Path, n: int, proc: subprocess.Popen, timeout: float =
         time.sleep(0.05)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT], ids=["kill", "ctrl-c"])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM], ids=["kill -9", "ctrl-c", "kill"]
+)
 def test_an_interrupted_sweep_resumes_and_runs_every_run_exactly_once(tmp_path, sig):
     file = tmp_path / "sweep.toml"
     file.write_text(SLOW_ENOUGH)
@@ -269,7 +277,7 @@ def test_an_interrupted_sweep_resumes_and_runs_every_run_exactly_once(tmp_path, 
     _wait_for_rows(store, 3, proc)
     os.killpg(proc.pid, sig)  # the sweep and its workers, as Ctrl-C in a terminal
     _, err = proc.communicate(timeout=60)
-    if sig == signal.SIGINT:
+    if sig != signal.SIGKILL:
         assert proc.returncode == 130
         assert "interrupted; finished runs are stored" in err
     first = {r["run_id"]: r for r in Store(store).rows()}

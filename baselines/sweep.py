@@ -254,6 +254,15 @@ def _expand(
                     table[1], ("hyperparams", algo, key),
                     f"{algo} has no hyperparameter {key!r}; valid: {', '.join(sorted(valid))}",
                 )  # fmt: skip
+        for key, value in table[0].items():
+            try:
+                _canonical(value)
+            except (TypeError, ValueError):  # TOML dates and times: no learner takes them
+                lines.fail(
+                    table[1], ("hyperparams", algo, key),
+                    f"hyperparams.{algo}.{key} must be a number, string, boolean or list, got "
+                    f"{value!r}",
+                )  # fmt: skip
         axes = [
             [(key, v) for v in (value if isinstance(value, list) else [value])]
             for key, value in sorted(table[0].items())

@@ -103,6 +103,7 @@ def test_seeds_as_a_list_and_repeated_runs_once():
         ("alpha = [0.1, 0.5]", "n_timesteps = 5", 11, "set the budget with timesteps"),
         ('name = "demo"', 'name = "../up"', 1, "name must be a folder name"),
         ('"q-learning", "sarsa"', '"sarsa"', 10, "hyperparams for q-learning, which this grid"),
+        ("alpha = [0.1, 0.5]", "alpha = 2026-12-15", 11, "must be a number, string, boolean"),
         ('name = "demo"', 'name = "demo', 1, "not TOML"),
     ],
 )

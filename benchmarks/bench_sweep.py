@@ -1,7 +1,7 @@
 """The sweep runner's overhead and parallel speed-up, against running the same runs one
 after another in this process (``run_one`` in a loop: no processes, no store).
 
-    python benchmarks/bench_sweep.py [--runs 16] [--steps 20000] [--workers 2] [--ray]
+    python benchmarks/bench_sweep.py [--runs 16] [--steps 100000] [--workers 2] [--ray]
 
 Each run is ``compare`` of Q-learning on GridWorld for ``--steps`` steps (a different seed
 each). The local backend pays for spawning workers (each imports numpy, gymnasium and the
@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import secrets
 import tempfile
 import time
 
@@ -23,7 +24,7 @@ from baselines.sweep import RunConfig, Sweep, run_one, run_sweep
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=int, default=16)
-    parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--steps", type=int, default=100_000)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--ray", action="store_true", help="also the ray backend (local)")
     args = parser.parse_args()
@@ -57,6 +58,8 @@ def main() -> None:
         # Ray's session files go to a folder of this benchmark's, not /tmp/ray
         ray_tmp = tempfile.TemporaryDirectory(prefix="bench-ray-")
         os.environ["RAY_TMPDIR"] = ray_tmp.name
+        # a token of its own: else Ray writes a new one to ~/.ray/auth_token
+        os.environ.setdefault("RAY_AUTH_TOKEN", secrets.token_hex(32))
 
         start = time.perf_counter()
         ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
@@ -69,7 +72,8 @@ def main() -> None:
             assert len(outcome.ok) == args.runs, outcome.failed
         print(
             f"  ray backend (a local instance)  {elapsed:7.2f} s   "
-            f"{serial / elapsed:.2f}x the serial loop (Ray's start-up alone: {boot:.1f} s)"
+            f"{serial / elapsed:.2f}x the serial loop; {serial / (elapsed - boot):.2f}x without "
+            f"Ray's start-up ({boot:.1f} s)"
         )
         ray_tmp.cleanup()
 

@@ -89,7 +89,7 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
     if frame.empty:
         raise ValueError("the store has no runs yet")
     rows = []
-    for (env_id, algo, variant), group in frame.groupby(GROUP, sort=False):
+    for (env_id, algo, variant), group in _groups(frame):
         ok = group[group["status"] == "ok"]
         row: dict[str, Any] = {
             "env_id": env_id,
@@ -111,6 +111,20 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
         row["return_optimal"] = _first(ok, "return_optimal")
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _groups(frame: pd.DataFrame) -> Any:
+    """The runs grouped by env × algo × variant, envs in the registry's order (the README's
+    table), algos in ``ALGOS``' order, variants by their first run."""
+    import rl_envs
+    from baselines.compare import ALGOS
+
+    def rank(order: tuple[str, ...]) -> Any:
+        return lambda column: column.map({v: i for i, v in enumerate(order)}).fillna(len(order))
+
+    ordered = frame.sort_values("algo", key=rank(ALGOS), kind="stable")  # then, stably, by env
+    ordered = ordered.sort_values("env_id", key=rank(rl_envs.ENV_IDS), kind="stable")
+    return ordered.groupby(GROUP, sort=False)
 
 
 def _column(frame: pd.DataFrame, key: str) -> np.ndarray:
@@ -144,8 +158,7 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
     Runs evaluated at different steps (PPO rounds budgets up to whole rollouts) are
     interpolated onto the first run's steps, up to the shortest run's last step."""
     out = []
-    ok = frame[frame["status"] == "ok"]
-    for (env_id, algo, variant), group in ok.groupby(GROUP, sort=False):
+    for (env_id, algo, variant), group in _groups(frame[frame["status"] == "ok"]):
         curves = [c for c in group["curve"] if isinstance(c, list) and c]
         if not curves:
             continue

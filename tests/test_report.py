@@ -107,7 +107,9 @@ def _table() -> pd.DataFrame:
 
 def test_summary_matches_a_direct_computation():
     summary = summarize(_table(), reps=50_000, seed=0)
-    a, b = (summary.iloc[i] for i in range(2))
+    # sarsa first: groups follow the registry's env order and ALGOS' order
+    assert list(summary["algo"]) == ["sarsa", "q-learning"]
+    b, a = (summary.iloc[i] for i in range(2))
     assert (a["algo"], a["runs"], a["failed"], a["seeds"]) == ("q-learning", 5, 1, [0, 1, 2, 3, 4])
     assert a["score_iqm"] == pytest.approx(np.mean([0.5, 0.6, 0.9]), abs=1e-12)
     assert (a["score_low"], a["score_high"]) == pytest.approx(
@@ -129,7 +131,8 @@ def test_summary_matches_a_direct_computation():
 
 
 def test_learning_curves_are_the_iqm_at_every_step():
-    (a, b) = learning_curves(_table(), reps=2_000)
+    (b, a) = learning_curves(_table(), reps=2_000)
+    assert (a.algo, b.algo) == ("q-learning", "sarsa")
     np.testing.assert_array_equal(a.steps, [0, 50, 100])
     point, low, high = a.bands["score"]
     direct = [trim_mean([s * t / 100 for s in SCORES], 0.25) for t in (0, 50, 100)]
@@ -149,6 +152,6 @@ def test_write_report_from_a_store(tmp_path):
     assert all(p.stat().st_size > 0 for p in report.files)
     assert "1 failed runs:\n  a9: ValueError: boom" in report.text
     csv = pd.read_csv(report.out / "summary.csv")
-    assert list(csv["runs"]) == [5, 8]
+    assert list(csv["runs"]) == [8, 5]
     with pytest.raises(ValueError, match="reps must be a positive integer"):
         write_report(tmp_path / "s", reps=0)

@@ -280,7 +280,7 @@ def score_distributions_figure(frame: pd.DataFrame, path: Path, *, seed: int = 0
             ax.text(0.5, 0.5, "no policy learned (prediction)", ha="center", transform=ax.transAxes)
             ax.set_title(env_id, fontsize=9)
             continue
-        low = min(0.0, float(np.min(finite)))
+        low = max(-1.0, min(0.0, float(np.min(finite))))  # below −1: all off the left edge
         taus = np.linspace(low, 1.0, 201)
         for (algo, variant), group in block.groupby(["algo", "variant"], sort=False):
             x = pd.to_numeric(group["normalized_score"], errors="coerce").to_numpy(float)

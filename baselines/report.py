@@ -25,6 +25,7 @@ learner (td0, mc) has no policy: its score is blank and its error is ``max |V̂ 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,7 +66,10 @@ def bootstrap(scores: np.ndarray, statistic: Any, *, reps: int, seed: int) -> tu
     if scores.shape[0] < 2:  # one run: nothing to resample; the interval is the point
         return point, point.copy(), point.copy()
     sampler = IIDBootstrap(scores, seed=np.random.default_rng(seed))
-    interval = sampler.conf_int(statistic, reps=reps, method="percentile", size=CONFIDENCE)
+    with np.errstate(invalid="ignore"):  # percentiles between two infinite estimates
+        interval = sampler.conf_int(statistic, reps=reps, method="percentile", size=CONFIDENCE)
+    if np.isposinf(scores).any():  # a diverged run: inf - inf made NaN of an infinite bound
+        interval = np.where(np.isnan(interval), np.inf, interval)
     return point, interval[0], interval[1]
 
 
@@ -74,7 +78,7 @@ def iqm_interval(scores: Any, *, reps: int = 10_000, seed: int = 0) -> tuple[flo
     bootstrap interval (:func:`bootstrap`); NaNs (a metric a run does not have) are left
     out, and no scores give NaNs."""
     x = np.asarray(scores, dtype=float)
-    x = x[np.isfinite(x)]
+    x = x[~np.isnan(x)]  # ±inf stays: a diverged run counts (and the IQM trims it)
     if x.size == 0:
         return (np.nan, np.nan, np.nan)
     point, low, high = bootstrap(x[:, None], lambda s: np.array([iqm(s)]), reps=reps, seed=seed)
@@ -103,28 +107,42 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
             values = _column(ok, key)
             point, low, high = iqm_interval(values, reps=reps, seed=seed)
             row.update({f"{name}_iqm": point, f"{name}_low": low, f"{name}_high": high})
-        reached = ok["steps_to_optimal"].notna() if len(ok) else pd.Series(dtype=bool)
-        row["optimal_runs"] = int(reached.sum())
-        row["optimal_fraction"] = float(reached.mean()) if len(ok) else np.nan
-        steps = ok.loc[reached, "steps_to_optimal"] if len(ok) else []
-        row["steps_to_optimal_median"] = float(np.median(steps)) if len(steps) else np.nan
+        policy = len(ok) and not np.isnan(_column(ok, "normalized_score")).all()
+        if policy:
+            reached = ok["steps_to_optimal"].notna()
+            steps = ok.loc[reached, "steps_to_optimal"]
+            row["optimal_runs"] = int(reached.sum())
+            row["optimal_fraction"] = float(reached.mean())
+            row["steps_to_optimal_median"] = float(np.median(steps)) if len(steps) else np.nan
+        else:  # a prediction learner (or no finished run): no policy to be optimal
+            row.update(optimal_runs=np.nan, optimal_fraction=np.nan,
+                       steps_to_optimal_median=np.nan)  # fmt: skip
         row["return_optimal"] = _first(ok, "return_optimal")
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def _groups(frame: pd.DataFrame) -> Any:
-    """The runs grouped by env × algo × variant, envs in the registry's order (the README's
-    table), algos in ``ALGOS``' order, variants by their first run."""
+def _groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.DataFrame]]:
+    """``((env_id, algo, variant), runs)`` per group: runs that differ only in the seed.
+    Envs come in the registry's order (the README's table), algos in ``ALGOS``' order,
+    variants by their first run. Runs of one variant whose plans differ (the shipped
+    hyperparameters changed between sweeps into one store) are separate groups, their
+    variant suffixed with the plan's id."""
     import rl_envs
     from baselines.compare import ALGOS
 
     def rank(order: tuple[str, ...]) -> Any:
         return lambda column: column.map({v: i for i, v in enumerate(order)}).fillna(len(order))
 
+    if "plan_id" not in frame:
+        frame = frame.assign(plan_id="")
+    frame = frame.assign(plan_id=frame["plan_id"].fillna(""))
     ordered = frame.sort_values("algo", key=rank(ALGOS), kind="stable")  # then, stably, by env
     ordered = ordered.sort_values("env_id", key=rank(rl_envs.ENV_IDS), kind="stable")
-    return ordered.groupby(GROUP, sort=False)
+    plans = ordered.groupby(GROUP, sort=False)["plan_id"].nunique()
+    for (env_id, algo, variant, plan), group in ordered.groupby([*GROUP, "plan_id"], sort=False):
+        label = variant if plans[(env_id, algo, variant)] == 1 else f"{variant} (plan {plan})"
+        yield (env_id, algo, label), group
 
 
 def _column(frame: pd.DataFrame, key: str) -> np.ndarray:
@@ -194,7 +212,7 @@ def format_summary(summary: pd.DataFrame) -> str:
     """The summary as a text table, one block per env."""
 
     def interval(row: pd.Series, name: str, digits: int) -> str:
-        if not np.isfinite(row[f"{name}_iqm"]):
+        if np.isnan(row[f"{name}_iqm"]):
             return "—"
         return (
             f"{row[f'{name}_iqm']:.{digits}f} "
@@ -214,7 +232,9 @@ def format_summary(summary: pd.DataFrame) -> str:
         lines.append(header)
         for _, row in block.iterrows():
             runs = f"{row['runs']}" + (f"+{row['failed']}✗" if row["failed"] else "")
-            optimal = f"{row['optimal_runs']}/{row['runs']}" if row["runs"] else "—"
+            optimal = (
+                "—" if np.isnan(row["optimal_runs"]) else f"{row['optimal_runs']:.0f}/{row['runs']}"
+            )
             since = row["steps_to_optimal_median"]
             lines.append(
                 f"  {row['algo']:14s} {_short(row['variant'], 28):28s} {runs:>5s}  "
@@ -225,7 +245,8 @@ def format_summary(summary: pd.DataFrame) -> str:
     lines.append(
         "score: exact normalised score of the final greedy policy (1 optimal, 0 uniform "
         "random); value error: max |V̂ − V| (exact); IQM over seeds with a 95% percentile "
-        "bootstrap CI; optimal: seeds whose final greedy policy is optimal; from step: "
+        "bootstrap CI; optimal: seeds whose final greedy policy is optimal (— for prediction "
+        "learners: no policy); from step: "
         "median step from which it stayed optimal; ✗: failed runs, not counted"
     )
     return "\n".join(lines)

@@ -40,6 +40,7 @@ failed ones; :func:`load_results` reads the store into one pandas DataFrame.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -82,7 +83,9 @@ class SweepError(ValueError):
 @dataclass(frozen=True)
 class RunConfig:
     """One ``compare`` call of a sweep. ``hyperparams`` are overrides of the shipped entry;
-    None budgets and frequencies mean compare's defaults."""
+    None budgets and frequencies mean compare's defaults. ``plan`` is what those resolve to
+    (:func:`resolve`: the whole entry, budget, eval_freq, tasks); it is part of the run's id,
+    so a changed shipped hyperparameter file or default makes new runs, not stale skips."""
 
     env_id: str
     algo: str
@@ -91,6 +94,7 @@ class RunConfig:
     eval_freq: int | None = None
     tasks: int | None = None
     hyperparams: Mapping[str, Any] = field(default_factory=dict)
+    plan: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -101,6 +105,7 @@ class RunConfig:
             "eval_freq": self.eval_freq,
             "tasks": self.tasks,
             "hyperparams": dict(sorted(self.hyperparams.items())),
+            "plan": dict(self.plan),
         }
 
     @property
@@ -109,6 +114,12 @@ class RunConfig:
         digest = hashlib.sha256(_canonical(self.to_dict()).encode()).hexdigest()[:10]
         env = self.env_id.rsplit("/", 1)[-1]
         return f"{env}.{self.algo}.seed{self.seed}.{digest}"
+
+    @property
+    def plan_id(self) -> str:
+        """A digest of :attr:`plan`: runs of one variant with different plans (the shipped
+        file changed between sweeps) are told apart by the report."""
+        return hashlib.sha256(_canonical(dict(self.plan)).encode()).hexdigest()[:8]
 
     @property
     def variant(self) -> str:
@@ -126,6 +137,25 @@ class RunConfig:
 
 def _canonical(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+
+def resolve(cfg: RunConfig) -> dict[str, Any]:
+    """What ``compare`` will run for ``cfg`` (via :func:`~baselines.compare.plan_run`):
+    ``entry`` (the hyperparameters after overrides), ``budget``, ``eval_freq``, ``tasks``.
+    Raises what plan_run raises."""
+    from baselines.compare import plan_run
+
+    plan = plan_run(
+        cfg.env_id,
+        algo=cfg.algo,
+        timesteps=cfg.timesteps,
+        hyperparams=dict(cfg.hyperparams),
+        eval_freq=cfg.eval_freq,
+        tasks=cfg.tasks,
+    )
+    entry = json.loads(json.dumps(plan.entry, default=str))  # YAML's odd types as text
+    return {"entry": entry, "budget": plan.budget, "eval_freq": plan.eval_freq,
+            "tasks": plan.tasks}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -191,7 +221,7 @@ def _expand(
     defaults: dict[str, Any], group: dict[str, Any], lines: _Lines, where: int | None
 ) -> Iterator[RunConfig]:
     """The runs of one ``[[grid]]``: its keys over the top-level defaults."""
-    from baselines.compare import ALGOS, hyperparameter_names, plan_run
+    from baselines.compare import ALGOS, hyperparameter_names
 
     def get(key: str) -> tuple[Any, int | None]:
         if key in group:
@@ -244,44 +274,43 @@ def _expand(
             )  # fmt: skip
 
     for algo in algos:
-        table = overrides.get(algo, ({}, None))
+        params, where_set = overrides.get(algo, ({}, {}))
         valid = hyperparameter_names(algo) - {"n_timesteps"}
-        for key in table[0]:
+        for key in params:
             if key == "n_timesteps":
-                lines.fail(table[1], ("hyperparams", algo, key), "set the budget with timesteps")
+                lines.fail(
+                    where_set[key], ("hyperparams", algo, key), "set the budget with timesteps"
+                )
             if key not in valid:
                 lines.fail(
-                    table[1], ("hyperparams", algo, key),
+                    where_set[key], ("hyperparams", algo, key),
                     f"{algo} has no hyperparameter {key!r}; valid: {', '.join(sorted(valid))}",
                 )  # fmt: skip
-        for key, value in table[0].items():
+        for key, value in params.items():
             try:
                 _canonical(value)
             except (TypeError, ValueError):  # TOML dates and times: no learner takes them
                 lines.fail(
-                    table[1], ("hyperparams", algo, key),
+                    where_set[key], ("hyperparams", algo, key),
                     f"hyperparams.{algo}.{key} must be a number, string, boolean or list, got "
                     f"{value!r}",
                 )  # fmt: skip
         axes = [
             [(key, v) for v in (value if isinstance(value, list) else [value])]
-            for key, value in sorted(table[0].items())
+            for key, value in sorted(params.items())
         ]
         for env_id, budget, combo in itertools.product(envs, budgets, itertools.product(*axes)):
             params = dict(combo)
+            cfg = RunConfig(env_id, algo, 0, budget, eval_freq, tasks, params)
             try:  # everything compare checks, before any run starts
-                plan_run(
-                    env_id,
-                    algo=algo,
-                    timesteps=budget,
-                    hyperparams=params,
-                    eval_freq=eval_freq,
-                    tasks=tasks,
-                )
+                plan = resolve(cfg)
             except (ValueError, TypeError) as exc:
+                key = str(exc).split(" ", 1)[0]  # plan_run's messages start with the argument
+                if key in ("timesteps", "eval_freq", "tasks") and get(key)[0] is not None:
+                    lines.fail(get(key)[1], (key,), f"{env_id} with {algo}: {exc}")
                 lines.fail(algos_at, ("algos",), f"{env_id} with {algo}: {exc}", value=algo)
             for seed in seeds:
-                yield RunConfig(env_id, algo, seed, budget, eval_freq, tasks, params)
+                yield dataclasses.replace(cfg, seed=seed, plan=plan)
 
 
 def _is_int(value: Any) -> bool:
@@ -307,9 +336,10 @@ def _hyperparams(
     where: int | None,
     lines: _Lines,
     algos: Sequence[str],
-) -> dict[str, tuple[dict[str, Any], int | None]]:
-    """Per algo: the overrides (the group's keys over the top level's) and where they are."""
-    out: dict[str, tuple[dict[str, Any], int | None]] = {}
+) -> dict[str, tuple[dict[str, Any], dict[str, int | None]]]:
+    """Per algo: the overrides (the group's keys over the top level's) and, per key, where
+    it was set (the grid's index, or None for the top level)."""
+    out: dict[str, tuple[dict[str, Any], dict[str, int | None]]] = {}
     for table, at in ((defaults.get("hyperparams"), None), (group.get("hyperparams"), where)):
         if table is None:
             continue
@@ -325,9 +355,32 @@ def _hyperparams(
                 lines.fail(
                     at, ("hyperparams", algo), f"hyperparams.{algo} must be a table of values"
                 )
-            merged = {**out.get(algo, ({}, None))[0], **params}
-            out[algo] = (merged, at)
+            merged, where_set = out.get(algo, ({}, {}))
+            out[algo] = ({**merged, **params}, {**where_set, **dict.fromkeys(params, at)})
     return out
+
+
+def _bracket_balance(line: str) -> int:
+    """Opening minus closing brackets and braces on a TOML line, outside strings and
+    comments."""
+    balance, quote, i = 0, "", 0
+    while i < len(line):
+        ch = line[i]
+        if quote:
+            if ch == "\\" and quote == '"':
+                i += 1  # an escaped character in a basic string
+            elif ch == quote:
+                quote = ""
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#":
+            break
+        elif ch in "[{":
+            balance += 1
+        elif ch in "]}":
+            balance -= 1
+        i += 1
+    return balance
 
 
 class _Lines:
@@ -338,12 +391,17 @@ class _Lines:
     def __init__(self, text: str, source: str) -> None:
         self.lines = text.splitlines()
         self.source = source
-        # (line index, dotted table name, is an array of tables)
-        self.headers = [
-            (i, re.sub(r"\s*\.\s*", ".", m.group(2)).replace('"', ""), bool(m.group(1)))
-            for i, line in enumerate(self.lines)
-            if (m := self._HEADER.match(line))
-        ]
+        # (line index, dotted table name, is an array of tables); a line inside a list that
+        # spans lines ("  [0.1, 0.2],") is no header
+        self.headers = []
+        depth = 0
+        for i, line in enumerate(self.lines):
+            m = self._HEADER.match(line) if depth == 0 else None
+            if m:
+                name = re.sub(r"\s*\.\s*", ".", m.group(2)).replace('"', "").replace("'", "")
+                self.headers.append((i, name, bool(m.group(1))))
+            else:
+                depth = max(0, depth + _bracket_balance(line))
 
     def _span(self, where: int | None) -> list[int]:
         """Line indices of the top level (``where`` None) or of the where-th ``[[grid]]``
@@ -373,7 +431,7 @@ class _Lines:
         hit = None
         parent = self._table(span, prefix + ".".join(path[:-1])) if len(path) > 1 else span
         if parent:
-            hit = self._first(parent, rf'^\s*"?{re.escape(path[-1])}"?\s*=')
+            hit = self._first(parent, rf"""^\s*["']?{re.escape(path[-1])}["']?\s*=""")
         if hit is None:  # a table header of its own: [grid.hyperparams.q-learning]
             table = self._table(span, prefix + ".".join(path))
             hit = table[0] if table else None
@@ -383,8 +441,11 @@ class _Lines:
         if hit is None:
             return self.find(where, path[:-1])
         if value is not None:  # a list over several lines: the item's own line
-            quoted = json.dumps(value)
-            return next((i + 1 for i in span if i >= hit and quoted in self.lines[i]), hit + 1)
+            forms = (json.dumps(value), f"'{value}'")
+            return next(
+                (i + 1 for i in span if i >= hit and any(f in self.lines[i] for f in forms)),
+                hit + 1,
+            )
         return hit + 1
 
     def _table(self, span: list[int], name: str) -> list[int]:
@@ -415,6 +476,7 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
     row: dict[str, Any] = {
         "run_id": cfg.run_id,
         "variant": cfg.variant,
+        "plan_id": cfg.plan_id,
         "config": cfg.to_dict(),
         "host": socket.gethostname(),
         "pid": os.getpid(),
@@ -423,6 +485,13 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
     }
     start = time.perf_counter()
     try:
+        here = resolve(cfg)
+        if cfg.plan and here != cfg.plan:  # e.g. a cluster node with other code or files
+            raise RuntimeError(
+                f"{socket.gethostname()} resolves this run differently from the sweep's "
+                f"driver (other rlbasics code or hyperparameter files there): the driver "
+                f"planned {_canonical(dict(cfg.plan))}, this worker {_canonical(here)}"
+            )
         result = compare(
             cfg.env_id,
             algo=cfg.algo,
@@ -447,6 +516,7 @@ def _failed(cfg: RunConfig, error: str, trace: str = "") -> dict[str, Any]:
     return {
         "run_id": cfg.run_id,
         "variant": cfg.variant,
+        "plan_id": cfg.plan_id,
         "config": cfg.to_dict(),
         "status": "failed",
         "error": error,
@@ -454,7 +524,7 @@ def _failed(cfg: RunConfig, error: str, trace: str = "") -> dict[str, Any]:
         "env_id": cfg.env_id,
         "algo": cfg.algo,
         "seed": cfg.seed,
-        "timesteps": cfg.timesteps,
+        "timesteps": cfg.plan.get("budget", cfg.timesteps),  # as an ok row's: the budget
     }
 
 
@@ -558,11 +628,11 @@ def load_results(store: str | Path) -> Any:
     if not (root / "results").is_dir():
         raise FileNotFoundError(f"{root} is not a sweep store (it has no results/ folder)")
     rows = Store(root).rows()
-    first = ["run_id", "status", "env_id", "algo", "seed", "variant"]
+    first = ["run_id", "status", "env_id", "algo", "seed", "variant", "plan_id"]
     frame = pd.DataFrame(rows)
     if frame.empty:
         return pd.DataFrame(columns=first)
-    return frame[first + [c for c in frame.columns if c not in first]]
+    return frame.reindex(columns=first + [c for c in frame.columns if c not in first])
 
 
 # ---------------------------------------------------------------------------- running
@@ -659,42 +729,62 @@ def _run_local(
     task: Callable[[dict[str, Any]], dict[str, Any]] = run_one,
 ) -> None:
     """``task`` on each config in a process pool with at most ``workers`` runs in flight.
-    A worker that dies (killed, out of memory) breaks the pool: the runs in flight are
-    recorded as failed and a new pool takes the rest."""
+
+    A worker that dies (killed, out of memory, a crash in native code) breaks the pool and
+    every run in flight with it. Those runs are then retried one at a time, each in a pool
+    of its own: the one that kills its worker again is recorded as failed, the others run.
+    """
     queue = list(reversed(todo))
-    context = multiprocessing.get_context("spawn")  # no fork of a process holding threads
     while queue:
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=context)
-        running: dict[Future, RunConfig] = {}
-        try:
-            while queue or running:
-                while queue and len(running) < workers:
-                    cfg = queue.pop()
-                    running[pool.submit(task, cfg.to_dict())] = cfg
-                done, _ = wait(running, return_when=FIRST_COMPLETED)
-                for future in done:
-                    row = future.result()  # run_one records its own errors
-                    del running[future]
-                    finished(row)
-        except BrokenProcessPool as exc:
-            for cfg in running.values():
-                finished(
-                    _failed(cfg, f"a worker process died while this run was in flight ({exc})")
-                )
-            pool.shutdown(wait=False, cancel_futures=True)
-            continue
-        except BaseException:  # Ctrl-C: stop the workers now, keep what is stored
-            _terminate(pool)
-            raise
-        pool.shutdown()
+        suspects = _pool_round(queue, workers, finished, task)
+        for cfg in suspects:  # alone, a run that breaks the pool is the one that died
+            if _pool_round([cfg], 1, finished, task):
+                finished(_failed(cfg, "its worker process died (killed, out of memory or crashed)"))
+
+
+def _pool_round(
+    queue: list[RunConfig],
+    workers: int,
+    finished: Callable[[dict[str, Any]], None],
+    task: Callable[[dict[str, Any]], dict[str, Any]],
+) -> list[RunConfig]:
+    """Run configs popped from the end of ``queue`` in one pool until the queue is empty
+    (returns []) or the pool breaks (returns the runs that were in flight)."""
+    context = multiprocessing.get_context("spawn")  # no fork of a process holding threads
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=context)
+    running: dict[Future, RunConfig] = {}
+    broken: list[RunConfig] = []
+    try:
+        while queue or running:
+            while queue and len(running) < workers and not broken:
+                future = pool.submit(task, queue[-1].to_dict())  # raises if broken
+                running[future] = queue.pop()
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                cfg = running.pop(future)
+                if isinstance(future.exception(), BrokenProcessPool):
+                    broken.append(cfg)
+                else:
+                    finished(future.result())  # run_one records its own errors
+            if broken:
+                raise BrokenProcessPool("a worker process died")
+    except BrokenProcessPool:
+        pool.shutdown(wait=False, cancel_futures=True)
+        return broken + list(running.values())
+    except BaseException:  # Ctrl-C or kill: stop the workers now, keep what is stored
+        _terminate(pool)
+        raise
+    pool.shutdown()
+    return []
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
-    pool.shutdown(wait=False, cancel_futures=True)
-    processes = getattr(pool, "_processes", None) or {}
-    for process in list(processes.values()):
+    # the processes first: shutdown() forgets them, and exit would wait for their runs
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         with contextlib.suppress(Exception):
             process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 # ---------------------------------------------------------------------------- Ray
@@ -752,9 +842,11 @@ def _run_ray(
     try:
         task = ray.remote(num_cpus=1)(run_one)
         pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}
+        refs = list(pending)
         try:
-            while pending:
-                ready, _ = ray.wait(list(pending), num_returns=1)
+            while refs:
+                # whatever has finished within a second: one wait per batch, not per run
+                ready, refs = ray.wait(refs, num_returns=len(refs), timeout=1.0)
                 for ref in ready:
                     cfg = pending.pop(ref)
                     try:

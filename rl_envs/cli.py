@@ -360,7 +360,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     def stop(signum: int, frame: Any) -> None:  # `kill`: stop as Ctrl-C does, store intact
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, stop)
+    previous = signal.signal(signal.SIGTERM, stop)
     try:
         outcome = run_sweep(
             sweep,
@@ -376,6 +376,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     except (ValueError, OSError, RuntimeError, ImportError) as exc:
         raise SystemExit(f"rlbasics: {exc}") from None
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     ran = len(outcome.ok) + len(outcome.failed)
     print(
         f"{sweep.name}: {outcome.total} runs: {outcome.skipped} finished before, {ran} run now "

@@ -64,6 +64,10 @@ def test_the_interval_is_the_exact_bootstrap_quantiles():
 
 def test_degenerate_inputs():
     assert iqm_interval([0.7]) == (0.7, 0.7, 0.7)
+    # a diverged run counts: the IQM trims one inf in eight, not five in eight
+    assert iqm_interval([1, 2, 3, 4, 5, 6, 7, np.inf], reps=200)[0] == pytest.approx(4.5)
+    point, low, high = iqm_interval([1, 2, 3] + [np.inf] * 5, reps=200)
+    assert point == high == np.inf and not np.isnan(low)
     assert all(np.isnan(iqm_interval([None, np.nan])))
     assert iqm_interval([0.2, np.nan, 0.5, 0.6, 0.9, 1.0], reps=500) == iqm_interval(
         SCORES, reps=500
@@ -128,6 +132,25 @@ def test_summary_matches_a_direct_computation():
     text = format_summary(summary)
     assert "0.6667 [0.3000, 0.9667]" in text
     assert "5+1✗" in text and "1/5" in text and "6/8" in text
+
+
+def test_runs_of_one_variant_with_different_plans_are_separate_groups():
+    table = _table().assign(plan_id="p1")
+    table.loc[table["run_id"].isin(["a0", "a1"]), "plan_id"] = "p2"
+    summary = summarize(table, reps=200)
+    assert list(summary["variant"]) == ["alpha=0.5", "default (plan p2)", "default (plan p1)"]
+    assert list(summary["runs"]) == [8, 2, 3]
+
+
+def test_a_prediction_learner_has_no_optimal_fraction():
+    table = _table()
+    td = table[table["algo"] == "q-learning"].assign(algo="td0", normalized_score=None,
+                                                     steps_to_optimal=None)  # fmt: skip
+    (row,) = summarize(td, reps=200).itertuples()
+    assert np.isnan(row.score_iqm) and np.isnan(row.optimal_fraction)
+    assert row.value_error_iqm == pytest.approx(np.mean([0.01, 0.02, 0.04]))
+    (line,) = [x for x in format_summary(summarize(td, reps=200)).splitlines() if "td0" in x]
+    assert line.split()[:4] == ["td0", "default", "5+1✗", "—"] and line.split()[-2:] == ["—"] * 2
 
 
 def test_learning_curves_are_the_iqm_at_every_step():

@@ -116,6 +116,30 @@ def test_a_bad_sweep_file_names_the_line_and_the_valid_values(old, new, line, me
     assert message in text
 
 
+@pytest.mark.parametrize(
+    ("text", "line"),
+    [
+        # a top-level setting, merged under a grid's table of the same algo: its own line
+        ('hyperparams.q-learning.bogus = 1\nseeds = 1\n[[grid]]\nenvs = ["RLBasics/GridWorld-v0"]'
+         '\nalgos = ["q-learning"]\n[grid.hyperparams.q-learning]\nalpha = 0.5\n', 1),
+        # a list's lines that look like table headers are not
+        ('seeds = 1\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n'
+         '[hyperparams.q-learning]\nalpha = [\n  [0.1]\n]\nbogus = 2\n', 8),
+        # an argument compare refuses is found on its own line, not on algos'
+        ('seeds = 1\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\ntasks = 3\n', 4),
+        # single-quoted names
+        ("seeds = 1\n[[grid]]\nenvs = ['RLBasics/GridWorld-v0']\nalgos = ['q-learning']\n"
+         "[grid.hyperparams.'q-learning']\nbogus = 1\n", 6),
+        ("seeds = 1\nenvs = [\n  'RLBasics/GridWorld-v0',\n  'RLBasics/Nope-v0',\n]\n"
+         "algos = ['q-learning']\n", 4),
+    ],
+    ids=["merged", "nested-list", "tasks", "quoted-table", "quoted-item"],
+)  # fmt: skip
+def test_lines_in_other_layouts(text, line):
+    with pytest.raises(SweepError, match=rf"^x.toml:{line}: "):
+        parse_sweep(text, source="x.toml")
+
+
 def test_a_bad_sweep_starts_no_run(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(SMALL.replace('"q-learning"', '"qlearning"'))
@@ -188,15 +212,35 @@ def _dies_on_seed_1(config: dict) -> dict:
     return run_one(config)
 
 
-def test_a_worker_that_dies_fails_its_run_and_the_sweep_goes_on():
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_worker_that_dies_fails_its_run_and_the_sweep_goes_on(workers):
     runs = list(parse_sweep(SMALL.replace("seeds = 2", "seeds = 3")).runs)
     rows = []
-    _run_local(runs, 1, rows.append, task=_dies_on_seed_1)
+    _run_local(runs, workers, rows.append, task=_dies_on_seed_1)
+    assert len(rows) == len(runs)  # every run recorded once; the innocent ones redone
     by_seed = {}
     for row in rows:
         by_seed.setdefault(row["config"]["seed"], []).append(row["status"])
     assert by_seed == {0: ["ok", "ok"], 1: ["failed", "failed"], 2: ["ok", "ok"]}
     assert all("worker process died" in r["error"] for r in rows if r["status"] == "failed")
+
+
+def test_a_worker_that_plans_otherwise_refuses_the_run():
+    """A node with other code or hyperparameter files would run something else under the
+    same run id: its row fails instead."""
+    (run,) = parse_sweep(SMALL.replace("seeds = 2", "seeds = 1")).runs[:1]
+    assert run.plan["budget"] == 3000 and run.plan["entry"]["n_timesteps"] == 3000
+    config = run.to_dict()
+    config["plan"] = {**config["plan"], "eval_freq": 7}
+    row = run_one(config)
+    assert row["status"] == "failed"
+    assert "resolves this run differently from the sweep's driver" in row["error"]
+
+
+def test_the_run_id_covers_what_the_config_resolves_to():
+    (a,) = parse_sweep(SMALL.replace("seeds = 2", "seeds = 1")).runs[:1]
+    b = RunConfig(**{**a.to_dict(), "plan": {**a.plan, "budget": 1}})  # another shipped file
+    assert (a.run_id != b.run_id) and (a.variant == b.variant) and (a.plan_id != b.plan_id)
 
 
 def test_rows_are_whole_or_absent(tmp_path):
@@ -227,6 +271,29 @@ def test_bad_arguments(tmp_path):
         run_sweep(sweep, tmp_path, workers=0)
     with pytest.raises(ValueError, match="address is for the ray backend"):
         run_sweep(sweep, tmp_path, address="ray://127.0.0.1:1")
+
+
+def test_kill_stops_the_workers_at_once(tmp_path):
+    """``kill PID`` (the sweep alone, not its workers): the run in flight is stopped, not
+    waited for. One quick run and one of 10^6 steps (several seconds)."""
+    file = tmp_path / "sweep.toml"
+    file.write_text(
+        'seeds = 1\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n'
+        "timesteps = [2000, 1000000]\n"
+    )
+    store = tmp_path / "store"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rl_envs.cli", "sweep", str(file), "--out", str(store),
+         "--workers", "2", "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    _wait_for_rows(store, 1, proc)
+    start = time.monotonic()
+    proc.terminate()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert time.monotonic() - start < 3.0  # the long run alone needs several more seconds
+    assert len(Store(store).rows()) == 1
 
 
 # ---------------------------------------------------------------------------- kill, resume

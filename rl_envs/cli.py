@@ -117,14 +117,15 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 @contextlib.contextmanager
-def _needs_baselines(command: str) -> Iterator[None]:
-    """Imports inside the block come from the ``baselines`` extra: say how to get it."""
+def _needs_baselines(command: str, extra: str = "baselines") -> Iterator[None]:
+    """Imports inside the block come from an extra (``baselines``, ``sweep``): say how to
+    get it."""
     try:
         yield
     except ImportError as exc:
         raise SystemExit(
-            f"rlbasics {command} needs the baselines extra ({exc.name} is missing): "
-            "pip install -c constraints.txt -e '.[baselines]'"
+            f"rlbasics {command} needs the {extra} extra ({exc.name} is missing): "
+            f"pip install -c constraints.txt -e '.[{extra}]'"
         ) from None
 
 
@@ -396,7 +397,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    with _needs_baselines("report"):
+    with _needs_baselines("report", extra="sweep"):
+        import arch.bootstrap  # noqa: F401  (checked here, used by the report)
+        import pandas  # noqa: F401
+
         from baselines.report import write_report
     try:
         report = write_report(

@@ -392,3 +392,12 @@ def test_the_commands(tmp_path, capsys):
         main(["report", str(tmp_path / "nothing")])
     with pytest.raises(SystemExit, match="cannot read the sweep file"):
         main(["sweep", str(tmp_path / "missing.toml")])
+
+
+def test_report_without_the_sweep_extra_says_how_to_get_it(monkeypatch, tmp_path):
+    from rl_envs.cli import main
+
+    monkeypatch.setitem(sys.modules, "arch", None)  # as if not installed
+    monkeypatch.setitem(sys.modules, "arch.bootstrap", None)
+    with pytest.raises(SystemExit, match=r"needs the sweep extra .*-e '\.\[sweep\]'"):
+        main(["report", str(tmp_path)])

@@ -423,6 +423,8 @@ def plan_run(
             f"{algo} has no hyperparameter(s) {unknown}; it takes "
             f"{sorted(hyperparameter_names(algo) - {'n_timesteps'})}"
         )
+    if algo in LEARNERS:
+        _check_values(env_id, algo, entry)
     if tasks is not None and not bandit:
         raise ValueError(f"tasks is for bandit envs only; {env_id} is not one")
     if bandit:
@@ -454,6 +456,27 @@ def hyperparameter_names(algo: str) -> set[str]:
 
     params = set(inspect.signature(SB3_ALGOS[algo].__init__).parameters)
     return (params - {"self", "env", "policy", "seed", "device", "verbose"}) | _RUN_KEYS
+
+
+def _check_values(env_id: str, algo: str, entry: dict[str, Any]) -> None:
+    """A tabular learner's hyperparameter values, checked by the learner itself: one step
+    on a fresh env (its checks run before its first step), so that ``alpha = -1`` is refused
+    before a sweep starts rather than in each of its runs."""
+    env = gym.make(env_id)
+    try:
+        LEARNERS[algo](
+            env,
+            steps=1,
+            rng=np.random.default_rng(0),
+            gamma=getattr(env.unwrapped, "gamma", None),
+            callback=None,
+            eval_freq=None,
+            **{k: v for k, v in entry.items() if k != "n_timesteps"},
+        )
+    except (ValueError, TypeError) as exc:
+        raise ValueError(str(exc)) from None
+    finally:
+        env.close()
 
 
 def _check_learnable(env: gym.Env, env_id: str, algo: str) -> None:

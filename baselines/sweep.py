@@ -308,6 +308,9 @@ def _expand(
                 key = str(exc).split(" ", 1)[0]  # plan_run's messages start with the argument
                 if key in ("timesteps", "eval_freq", "tasks") and get(key)[0] is not None:
                     lines.fail(get(key)[1], (key,), f"{env_id} with {algo}: {exc}")
+                if key in params:
+                    path, value = ("hyperparams", algo, key), params[key]
+                    lines.fail(where_set[key], path, f"{env_id} with {algo}: {exc}", value=value)
                 lines.fail(algos_at, ("algos",), f"{env_id} with {algo}: {exc}", value=algo)
             for seed in seeds:
                 yield dataclasses.replace(cfg, seed=seed, plan=plan)

@@ -61,3 +61,24 @@ def test_a_room_too_big_for_a_dense_model_is_built_sparse():
     assert m.is_sparse and m.nnz == 6400 * 4
     small = gym.make("RLBasics/CliffRoom-v0").unwrapped.model
     assert not small.is_sparse
+
+
+@pytest.mark.parametrize(
+    ("env_id", "algo", "hyperparams", "match"),
+    [
+        ("RLBasics/LinearQuadratic-v0", "dqn", None, r"dqn needs Discrete actions; .* \(use "
+         "ppo or a2c\\)"),
+        ("RLBasics/LinearQuadratic-v0", "sarsa", None, "no tabular model .*use ppo or a2c"),
+        ("RLBasics/KArmedBandit-v0", "q-learning", None, "use dqn or ppo or a2c"),
+        ("RLBasics/GridWorld-v0", "afterstate-td", None, "needs an env with afterstate"),
+        ("RLBasics/GridWorld-v0", "q-learning", {"alpha": -1.0}, r"alpha must be in \(0.0, 1.0\]"),
+        ("RLBasics/GridWorld-v0", "q-learning", {"alfa": 0.1}, r"has no hyperparameter\(s\) "
+         r"\['alfa'\]; it takes \['alpha'"),
+    ],
+)  # fmt: skip
+def test_compare_refuses_before_training(env_id, algo, hyperparams, match):
+    from baselines.compare import compare, plan_run
+
+    for call in (plan_run, compare):
+        with pytest.raises(ValueError, match=match):
+            call(env_id, algo=algo, hyperparams=hyperparams)

@@ -4,6 +4,7 @@ ends with every run stored exactly once."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -18,6 +19,7 @@ from baselines.compare import REQUIRED_KEYS
 from baselines.sweep import (
     RunConfig,
     Store,
+    Sweep,
     SweepError,
     _run_local,
     load_results,
@@ -189,9 +191,11 @@ def test_results_load_into_pandas_with_one_call(tmp_path):
 
 
 def test_a_failed_run_is_recorded_and_retried_by_a_rerun(tmp_path):
-    # alpha = -1 passes the name checks and fails inside the learner
-    text = SMALL + "\n[hyperparams.q-learning]\nalpha = [0.5, -1.0]\n"
-    sweep = parse_sweep(text)
+    # values are checked before a sweep (below); here, runs that fail inside the learner,
+    # as a value no check foresaw would: a sweep built by hand, past the file's checks
+    good = list(parse_sweep(SMALL).runs)
+    bad = [dataclasses.replace(r, hyperparams={"alpha": -1.0}) for r in good]
+    sweep = Sweep(name="s", text=SMALL, runs=tuple(good + bad))
     outcome = run_sweep(sweep, tmp_path / "s", workers=2, progress=False)
     assert len(outcome.ok) == 4 and len(outcome.failed) == 4
     failed = outcome.failed[0]
@@ -204,6 +208,12 @@ def test_a_failed_run_is_recorded_and_retried_by_a_rerun(tmp_path):
     again = run_sweep(sweep, tmp_path / "s", workers=2, progress=False)
     assert (again.skipped, len(again.ok), len(again.failed)) == (4, 0, 4)  # only those redone
     assert len(Store(tmp_path / "s").rows()) == 8
+
+
+def test_a_bad_value_is_refused_before_the_sweep():
+    text = SMALL + "\n[hyperparams.q-learning]\nalpha = [0.5,\n  -1.0]\n"
+    with pytest.raises(SweepError, match=r"^s.toml:8: .* alpha must be in \(0.0, 1.0\], got -1.0"):
+        parse_sweep(text, source="s.toml")
 
 
 def _dies_on_seed_1(config: dict) -> dict:

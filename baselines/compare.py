@@ -429,18 +429,26 @@ def plan_run(
         raise ValueError(f"tasks is for bandit envs only; {env_id} is not one")
     if bandit:
         tasks = BANDIT_TASKS if tasks is None else tasks
-        if isinstance(tasks, bool) or int(tasks) != tasks or tasks < 1:
+        if not _whole(tasks) or tasks < 1:
             raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
         tasks = int(tasks)
     budget = timesteps if timesteps is not None else entry.get("n_timesteps", 100_000)
-    if isinstance(budget, bool) or int(budget) != budget or budget < 1:
+    if not _whole(budget) or budget < 1:
         raise ValueError(f"timesteps must be a positive integer, got {budget!r}")
     budget = int(budget)
     entry["n_timesteps"] = budget
     eval_freq = max(1, budget // 50) if eval_freq is None else eval_freq
-    if isinstance(eval_freq, bool) or int(eval_freq) != eval_freq or eval_freq < 1:
+    if not _whole(eval_freq) or eval_freq < 1:
         raise ValueError(f"eval_freq must be a positive integer, got {eval_freq!r}")
     return RunPlan(env_id, algo, entry, budget, int(eval_freq), tasks)
+
+
+def _whole(value: Any) -> bool:
+    """An integer, or a float with an integer value (YAML's ``!!float 15000``)."""
+    try:
+        return not isinstance(value, bool) and int(value) == value
+    except (TypeError, ValueError, OverflowError):
+        return False
 
 
 def hyperparameter_names(algo: str) -> set[str]:
@@ -473,7 +481,7 @@ def _check_values(env_id: str, algo: str, entry: dict[str, Any]) -> None:
             eval_freq=None,
             **{k: v for k, v in entry.items() if k != "n_timesteps"},
         )
-    except (ValueError, TypeError) as exc:
+    except (ValueError, TypeError, ArithmeticError) as exc:  # int(inf): OverflowError
         raise ValueError(str(exc)) from None
     finally:
         env.close()

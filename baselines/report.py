@@ -141,7 +141,10 @@ def _groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.Data
     ordered = ordered.sort_values("env_id", key=rank(rl_envs.ENV_IDS), kind="stable")
     plans = ordered.groupby(GROUP, sort=False)["plan_id"].nunique()
     for (env_id, algo, variant, plan), group in ordered.groupby([*GROUP, "plan_id"], sort=False):
-        label = variant if plans[(env_id, algo, variant)] == 1 else f"{variant} (plan {plan})"
+        if plans[(env_id, algo, variant)] == 1:
+            label = variant
+        else:  # rows stored before plans were recorded have none
+            label = f"{variant} (plan {plan or 'unrecorded'})"
         yield (env_id, algo, label), group
 
 
@@ -176,8 +179,9 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
     Runs evaluated at different steps (PPO rounds budgets up to whole rollouts) are
     interpolated onto the first run's steps, up to the shortest run's last step."""
     out = []
-    for (env_id, algo, variant), group in _groups(frame[frame["status"] == "ok"]):
-        curves = [c for c in group["curve"] if isinstance(c, list) and c]
+    for (env_id, algo, variant), group in _groups(frame):  # labels as in the summary
+        group = group[group["status"] == "ok"]
+        curves = [c for c in group.get("curve", []) if isinstance(c, list) and c]
         if not curves:
             continue
         end = min(c[-1]["timesteps"] for c in curves)

@@ -311,6 +311,9 @@ def _expand(
                 if key in params:
                     path, value = ("hyperparams", algo, key), params[key]
                     lines.fail(where_set[key], path, f"{env_id} with {algo}: {exc}", value=value)
+                if params:  # about a setting's partner the file left out: the algo's table
+                    at = where_set[next(iter(params))]
+                    lines.fail(at, ("hyperparams", algo), f"{env_id} with {algo}: {exc}")
                 lines.fail(algos_at, ("algos",), f"{env_id} with {algo}: {exc}", value=algo)
             for seed in seeds:
                 yield dataclasses.replace(cfg, seed=seed, plan=plan)
@@ -432,24 +435,48 @@ class _Lines:
             return span[0] + 1
         prefix = "grid." if where is not None else ""
         hit = None
-        parent = self._table(span, prefix + ".".join(path[:-1])) if len(path) > 1 else span
-        if parent:
-            hit = self._first(parent, rf"""^\s*["']?{re.escape(path[-1])}["']?\s*=""")
+        # a table, then the rest of the path as a (dotted) key in it: [grid.hyperparams.q-learning]
+        # with alpha = ..., [grid.hyperparams] with q-learning.alpha = ..., or at the root
+        for k in range(len(path) - 1, -1, -1):
+            table = self._table(span, prefix + ".".join(path[:k])) if k else self._root(span, where)
+            key = r"\s*\.\s*".join(rf"""["']?{re.escape(p)}["']?""" for p in path[k:])
+            hit = self._first(table, rf"^\s*{key}\s*=")
+            if hit is not None:
+                break
         if hit is None:  # a table header of its own: [grid.hyperparams.q-learning]
             table = self._table(span, prefix + ".".join(path))
             hit = table[0] if table else None
-        if hit is None:  # dotted keys or an inline table on one line
+        if hit is None:  # an inline table on one line
             words = r".*".join(rf"(?<![\w-]){re.escape(p)}(?![\w-])" for p in path)
             hit = self._first(span, words)
         if hit is None:
             return self.find(where, path[:-1])
         if value is not None:  # a list over several lines: the item's own line
-            forms = (json.dumps(value), f"'{value}'")
-            return next(
-                (i + 1 for i in span if i >= hit and any(f in self.lines[i] for f in forms)),
-                hit + 1,
-            )
+            return self._item(span, hit, value) + 1
         return hit + 1
+
+    def _item(self, span: list[int], start: int, value: Any) -> int:
+        """The line of ``value`` in the list whose key is on line ``start`` (``start`` if
+        the value is not found before the next key)."""
+        if isinstance(value, str):
+            pattern = "|".join(re.escape(f) for f in (json.dumps(value), f"'{value}'"))
+        else:  # a whole number token: 1 is not in 10 or 0.1
+            pattern = rf"(?<![\w.+-]){re.escape(json.dumps(value))}(?![\w.])"
+        assignment = re.compile(r"""^\s*["'\w.-]+\s*=""")
+        for i in (i for i in span if i >= start):
+            if i > start and (assignment.match(self.lines[i]) or self._HEADER.match(self.lines[i])):
+                break
+            if re.search(pattern, self.lines[i].split("#", 1)[0]):
+                return i
+        return start
+
+    def _root(self, span: list[int], where: int | None) -> list[int]:
+        """The lines of the scope's own table: at the top level what precedes any header,
+        in a grid the [[grid]] header's own lines."""
+        if where is not None:
+            return self._table(span, "grid")
+        first = self.headers[0][0] if self.headers else len(self.lines)
+        return [i for i in span if i < first]
 
     def _table(self, span: list[int], name: str) -> list[int]:
         """The lines of the table headed ``[name]`` inside ``span`` (empty if none)."""
@@ -489,7 +516,7 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
     start = time.perf_counter()
     try:
         here = resolve(cfg)
-        if cfg.plan and here != cfg.plan:  # e.g. a cluster node with other code or files
+        if cfg.plan and _canonical(here) != _canonical(dict(cfg.plan)):  # (NaN != NaN)
             raise RuntimeError(
                 f"{socket.gethostname()} resolves this run differently from the sweep's "
                 f"driver (other rlbasics code or hyperparameter files there): the driver "

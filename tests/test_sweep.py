@@ -134,8 +134,21 @@ def test_a_bad_sweep_file_names_the_line_and_the_valid_values(old, new, line, me
          "[grid.hyperparams.'q-learning']\nbogus = 1\n", 6),
         ("seeds = 1\nenvs = [\n  'RLBasics/GridWorld-v0',\n  'RLBasics/Nope-v0',\n]\n"
          "algos = ['q-learning']\n", 4),
+        # a dotted key in a grid's hyperparams table
+        ('seeds = 1\n[[grid]]\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n'
+         "[grid.hyperparams]\nq-learning.alpha = 0.5\nq-learning.bogus = 1\n", 7),
+        # a bad value in a list over lines: its own line (0 is not in 10)
+        ('seeds = 1\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["n-step-td"]\n'
+         "[hyperparams.n-step-td]\nn = [\n  10,\n  0,\n]\n", 7),
+        # a setting whose partner is missing: the algo's table
+        ('seeds = 1\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n\n'
+         "[hyperparams.q-learning]\nepsilon_decay_steps = 100\n", 5),
+        # n = inf: refused like any other bad value (int(inf) overflows)
+        ('seeds = 1\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["n-step-td"]\n'
+         "[hyperparams.n-step-td]\nn = inf\n", 5),
     ],
-    ids=["merged", "nested-list", "tasks", "quoted-table", "quoted-item"],
+    ids=["merged", "nested-list", "tasks", "quoted-table", "quoted-item", "dotted-in-table",
+         "list-item", "partner", "inf"],
 )  # fmt: skip
 def test_lines_in_other_layouts(text, line):
     with pytest.raises(SweepError, match=rf"^x.toml:{line}: "):

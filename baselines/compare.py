@@ -415,16 +415,16 @@ def plan_run(
     try:
         _check_learnable(env, env_id, algo)
         bandit = isinstance(env.unwrapped, KArmedBanditEnv)
+        unknown = sorted(set(entry) - hyperparameter_names(algo))
+        if unknown:
+            raise ValueError(
+                f"{algo} has no hyperparameter(s) {unknown}; it takes "
+                f"{sorted(hyperparameter_names(algo) - {'n_timesteps'})}"
+            )
+        if algo in LEARNERS:
+            _check_values(env, algo, entry)
     finally:
         env.close()
-    unknown = sorted(set(entry) - hyperparameter_names(algo))
-    if unknown:
-        raise ValueError(
-            f"{algo} has no hyperparameter(s) {unknown}; it takes "
-            f"{sorted(hyperparameter_names(algo) - {'n_timesteps'})}"
-        )
-    if algo in LEARNERS:
-        _check_values(env_id, algo, entry)
     if tasks is not None and not bandit:
         raise ValueError(f"tasks is for bandit envs only; {env_id} is not one")
     if bandit:
@@ -466,11 +466,10 @@ def hyperparameter_names(algo: str) -> set[str]:
     return (params - {"self", "env", "policy", "seed", "device", "verbose"}) | _RUN_KEYS
 
 
-def _check_values(env_id: str, algo: str, entry: dict[str, Any]) -> None:
+def _check_values(env: gym.Env, algo: str, entry: dict[str, Any]) -> None:
     """A tabular learner's hyperparameter values, checked by the learner itself: one step
-    on a fresh env (its checks run before its first step), so that ``alpha = -1`` is refused
+    on ``env`` (its checks run before its first step), so that ``alpha = -1`` is refused
     before a sweep starts rather than in each of its runs."""
-    env = gym.make(env_id)
     try:
         LEARNERS[algo](
             env,
@@ -483,8 +482,6 @@ def _check_values(env_id: str, algo: str, entry: dict[str, Any]) -> None:
         )
     except (ValueError, TypeError, ArithmeticError) as exc:  # int(inf): OverflowError
         raise ValueError(str(exc)) from None
-    finally:
-        env.close()
 
 
 def _check_learnable(env: gym.Env, env_id: str, algo: str) -> None:
@@ -590,11 +587,6 @@ def _train_single(run: _Run, truth: Truth) -> tuple[Comparison, Any, Truth]:
 
 def _train_tabular(run: _Run, truth: Truth) -> tuple[Comparison, TabularResult, Truth]:
     """One of the lectures' tabular learners, judged exactly every ``eval_freq`` steps."""
-    if not isinstance(truth, TabularTruth):
-        raise ValueError(
-            f"{run.algo} is a tabular learner; {run.env_id} has no tabular model "
-            "(use dqn or ppo there)"
-        )
     kwargs = {k: v for k, v in run.entry.items() if k != "n_timesteps"}  # checked by plan_run
     start = time.perf_counter()
     history: list[dict[str, Any]] = []

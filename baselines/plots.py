@@ -266,27 +266,24 @@ def score_distributions_figure(frame: pd.DataFrame, path: Path, *, seed: int = 0
     normalised score is at least τ, with 95% bootstrap bands over the runs (rliable's score
     distribution); at τ = 1 (the exact optimum) it is the fraction that scored optimally,
     τ = 0 is uniform random."""
-    import pandas as pd
+    from baselines.report import bootstrap, metric_values, run_groups
 
-    from baselines.report import bootstrap
-
-    envs = list(dict.fromkeys(frame["env_id"]))
+    groups = list(run_groups(frame))  # the summary's groups, labels and order
+    envs = list(dict.fromkeys(env_id for (env_id, _, _), _ in groups))
     fig, axes = _env_axes(len(envs))
     for ax, env_id in zip(axes[0], envs, strict=True):
-        block = frame[frame["env_id"] == env_id]
-        scores_all = pd.to_numeric(block.get("normalized_score"), errors="coerce")
-        finite = scores_all[np.isfinite(scores_all)] if scores_all is not None else []
-        if len(finite) == 0:
+        scores = {}
+        for (env, algo, variant), group in groups:
+            x = metric_values(group, "normalized_score")  # NaN for failed runs
+            if env == env_id and np.isfinite(x).any():
+                scores[(algo, variant)] = x[np.isfinite(x)]
+        if not scores:
             ax.text(0.5, 0.5, "no policy learned (prediction)", ha="center", transform=ax.transAxes)
             ax.set_title(env_id, fontsize=9)
             continue
-        low = max(-1.0, min(0.0, float(np.min(finite))))  # below −1: all off the left edge
-        taus = np.linspace(low, 1.0, 201)
-        for (algo, variant), group in block.groupby(["algo", "variant"], sort=False):
-            x = pd.to_numeric(group["normalized_score"], errors="coerce").to_numpy(float)
-            x = x[np.isfinite(x)]
-            if x.size == 0:
-                continue
+        lowest = min(float(x.min()) for x in scores.values())
+        taus = np.linspace(max(-1.0, min(0.0, lowest)), 1.0, 201)  # below −1: off the edge
+        for (algo, variant), x in scores.items():
             point, low, high = bootstrap(
                 x[:, None],
                 lambda s, taus=taus: (s[:, 0][:, None] >= taus[None, :] - 1e-9).mean(axis=0),

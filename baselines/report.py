@@ -40,13 +40,16 @@ GROUP = ["env_id", "algo", "variant"]
 CONFIDENCE = 0.95
 
 
-def iqm(scores: Any) -> float:
+def iqm(scores: Any, axis: int | None = None) -> Any:
     """The interquartile mean: with n runs, the mean of the sorted runs ``k .. n − k − 1``
     where ``k = ⌊n / 4⌋`` — rliable's ``aggregate_iqm`` (scipy's ``trim_mean(x, 0.25)``),
-    without scipy's per-call overhead, which would dominate a bootstrap's 10^4 calls."""
-    x = np.sort(np.asarray(scores, dtype=float), axis=None)
-    cut = int(0.25 * x.size)
-    return float(x[cut : x.size - cut].mean())
+    without scipy's per-call overhead, which would dominate a bootstrap's 10^4 calls. Over
+    all values (a float), or along ``axis`` (an array)."""
+    x = np.sort(np.asarray(scores, dtype=float), axis=axis)
+    n = x.shape[0 if axis is None else axis]
+    cut = int(0.25 * n)
+    middle = np.take(x, np.arange(cut, n - cut), axis=0 if axis is None else axis)
+    return float(middle.mean()) if axis is None else middle.mean(axis=axis)
 
 
 def bootstrap(scores: np.ndarray, statistic: Any, *, reps: int, seed: int) -> tuple[Any, ...]:
@@ -93,7 +96,7 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
     if frame.empty:
         raise ValueError("the store has no runs yet")
     rows = []
-    for (env_id, algo, variant), group in _groups(frame):
+    for (env_id, algo, variant), group in run_groups(frame):
         ok = group[group["status"] == "ok"]
         row: dict[str, Any] = {
             "env_id": env_id,
@@ -104,10 +107,10 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
             "seeds": sorted(int(s) for s in ok["seed"]),
         }
         for key, name in METRICS.items():
-            values = _column(ok, key)
+            values = metric_values(ok, key)
             point, low, high = iqm_interval(values, reps=reps, seed=seed)
             row.update({f"{name}_iqm": point, f"{name}_low": low, f"{name}_high": high})
-        policy = len(ok) and not np.isnan(_column(ok, "normalized_score")).all()
+        policy = len(ok) and not np.isnan(metric_values(ok, "normalized_score")).all()
         if policy:
             reached = ok["steps_to_optimal"].notna()
             steps = ok.loc[reached, "steps_to_optimal"]
@@ -122,7 +125,7 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
     return pd.DataFrame(rows)
 
 
-def _groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.DataFrame]]:
+def run_groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.DataFrame]]:
     """``((env_id, algo, variant), runs)`` per group: runs that differ only in the seed.
     Envs come in the registry's order (the README's table), algos in ``ALGOS``' order,
     variants by their first run. Runs of one variant whose plans differ (the shipped
@@ -148,14 +151,15 @@ def _groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.Data
         yield (env_id, algo, label), group
 
 
-def _column(frame: pd.DataFrame, key: str) -> np.ndarray:
+def metric_values(frame: pd.DataFrame, key: str) -> np.ndarray:
+    """A metric's column as floats, NaN where a run lacks it (a failed run, None)."""
     if key not in frame:
         return np.full(len(frame), np.nan)
     return pd.to_numeric(frame[key], errors="coerce").to_numpy(dtype=float)
 
 
 def _first(frame: pd.DataFrame, key: str) -> float:
-    values = _column(frame, key)
+    values = metric_values(frame, key)
     values = values[np.isfinite(values)]
     return float(values[0]) if values.size else np.nan
 
@@ -179,7 +183,7 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
     Runs evaluated at different steps (PPO rounds budgets up to whole rollouts) are
     interpolated onto the first run's steps, up to the shortest run's last step."""
     out = []
-    for (env_id, algo, variant), group in _groups(frame):  # labels as in the summary
+    for (env_id, algo, variant), group in run_groups(frame):  # labels as in the summary
         group = group[group["status"] == "ok"]
         curves = [c for c in group.get("curve", []) if isinstance(c, list) and c]
         if not curves:
@@ -206,9 +210,7 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
 
 def _iqm_per_step(scores: np.ndarray) -> np.ndarray:
     """IQM over runs (axis 0) of a (runs, 1, steps) array, at every step."""
-    x = np.sort(scores[:, 0, :], axis=0)
-    cut = int(0.25 * x.shape[0])
-    return x[cut : x.shape[0] - cut].mean(axis=0)
+    return iqm(scores[:, 0, :], axis=0)
 
 
 # ---------------------------------------------------------------------------- text
@@ -302,9 +304,8 @@ def write_report(
     if plots and (frame["status"] == "ok").any():
         from baselines import plots as figures
 
-        ok = frame[frame["status"] == "ok"]
         scores = out / "scores.png"
-        atomic_write(scores, lambda p: figures.score_distributions_figure(ok, p, seed=seed))
+        atomic_write(scores, lambda p: figures.score_distributions_figure(frame, p, seed=seed))
         curves = learning_curves(frame, reps=min(reps, 2_000), seed=seed)
         if curves:
             path = out / "curves.png"

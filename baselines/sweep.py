@@ -261,9 +261,9 @@ def _expand(
             at, ("seeds",), f"seeds must be a count >= 1 or a list of seeds >= 0, got "
             f"{seeds_value!r}"
         )  # fmt: skip
-    budgets = _positive_ints(get("timesteps"), "timesteps", lines, listable=True)
-    eval_freq = _positive_ints(get("eval_freq"), "eval_freq", lines)[0]
-    tasks = _positive_ints(get("tasks"), "tasks", lines)[0]
+    budgets = _swept(get("timesteps"), listable=True)
+    eval_freq = _swept(get("eval_freq"))[0]
+    tasks = _swept(get("tasks"))[0]
     overrides = _hyperparams(defaults, group, where, lines, ALGOS)
     for algo in group.get("hyperparams") or {}:
         if algo not in algos:  # settings that would silently do nothing
@@ -323,17 +323,12 @@ def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def _positive_ints(
-    found: tuple[Any, int | None], key: str, lines: _Lines, listable: bool = False
-) -> list[int | None]:
-    value, at = found
-    if value is None:
-        return [None]
-    items = value if listable and isinstance(value, list) else [value]
-    if not items or not all(_is_int(v) and v >= 1 for v in items):
-        allowed = "a positive integer" + (" or a list of them" if listable else "")
-        lines.fail(at, (key,), f"{key} must be {allowed}, got {value!r}")
-    return list(dict.fromkeys(items))
+def _swept(found: tuple[Any, int | None], listable: bool = False) -> list[Any]:
+    """A setting's values: ``[None]`` if unset, a list's items (repeats once) if it may be
+    swept, else the value alone. ``plan_run`` checks them, with the setting's line."""
+    value = found[0]
+    items = value if listable and isinstance(value, list) and value else [value]
+    return list({_canonical(v): v for v in items}.values())
 
 
 def _hyperparams(
@@ -504,10 +499,7 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
 
     cfg = RunConfig(**config)
     row: dict[str, Any] = {
-        "run_id": cfg.run_id,
-        "variant": cfg.variant,
-        "plan_id": cfg.plan_id,
-        "config": cfg.to_dict(),
+        **_header(cfg),
         "host": socket.gethostname(),
         "pid": os.getpid(),
         "rlbasics_version": _version(),
@@ -540,14 +532,21 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-def _failed(cfg: RunConfig, error: str, trace: str = "") -> dict[str, Any]:
-    """A failed row's fields; the config's keys at the top level too, so that a table of
-    rows has env_id, algo and seed in every row."""
+def _header(cfg: RunConfig) -> dict[str, Any]:
+    """What every row of ``cfg`` starts with."""
     return {
         "run_id": cfg.run_id,
         "variant": cfg.variant,
         "plan_id": cfg.plan_id,
         "config": cfg.to_dict(),
+    }
+
+
+def _failed(cfg: RunConfig, error: str, trace: str = "") -> dict[str, Any]:
+    """A failed row's fields; the config's keys at the top level too, so that a table of
+    rows has env_id, algo and seed in every row."""
+    return {
+        **_header(cfg),
         "status": "failed",
         "error": error,
         "traceback": trace,

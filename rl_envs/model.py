@@ -16,6 +16,8 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.checks import check_real
+
 #: Rows of ``P`` must sum to one within this tolerance.
 ROW_SUM_ATOL = 1e-9
 #: :meth:`TabularModel.from_transitions` builds a dense model when its ``P`` and ``R``
@@ -28,14 +30,9 @@ Sparse = scipy.sparse.csr_array
 
 def check_finite(name: str, value: float) -> float:
     """``value`` as a float, or a ValueError naming ``name`` if it is not a finite number
-    (the one check of every constant a model or an env is built from)."""
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
-    if not np.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value}")
-    return value
+    (the one check of every constant a model or an env is built from; see
+    :func:`rl_envs.checks.check_real`: strings and booleans are refused, not converted)."""
+    return check_real(name, value)
 
 
 def _readonly(x: ArrayLike, dtype: type) -> NDArray:

@@ -282,11 +282,11 @@ def test_ucb_beats_epsilon_greedy_over_the_last_100_steps():
 @pytest.mark.parametrize(
     ("method", "kwargs", "match"),
     [
-        ("epsilon-greedy", {"epsilon": 1.5}, r"epsilon must be in \[0.0, 1.0\]"),
-        ("epsilon-greedy", {"alpha": 0.0}, r"alpha must be in \(0.0, 1.0\]"),
-        ("ucb", {"c": -1}, r"c must be in \[0.0, inf\]"),
+        ("epsilon-greedy", {"epsilon": 1.5}, r"epsilon must be a finite number in \[0, 1\]"),
+        ("epsilon-greedy", {"alpha": 0.0}, r"alpha must be a finite number in \(0, 1\]"),
+        ("ucb", {"c": -1}, r"c must be a finite number >= 0"),
         ("softmax", {"tau": 0}, "tau must be > 0"),
-        ("gradient", {"alpha": 2}, "alpha must be in"),
+        ("gradient", {"alpha": 2}, "alpha must be a finite number in"),
         ("epsilon-greedy", {"k": 1}, "k must be an integer >= 2"),
         ("epsilon-greedy", {"reward_std": -1}, "reward_std must be in"),
         ("thompson", {}, "method must be one of"),

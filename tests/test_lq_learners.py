@@ -120,13 +120,13 @@ def test_runs_are_deterministic_for_a_seed():
 @pytest.mark.parametrize(
     ("call", "match"),
     [
-        (lambda: reinforce(alpha=0), r"alpha must be in \(0"),
-        (lambda: reinforce(policy_std=-1), "policy_std must be in"),
+        (lambda: reinforce(alpha=0), "alpha must be a finite number > 0"),
+        (lambda: reinforce(policy_std=-1), "policy_std must be a finite number > 0"),
         (lambda: reinforce(n_trajectories=0), "n_trajectories must be a positive integer"),
         (lambda: reinforce(iterations=0), "iterations must be a positive integer"),
         (lambda: reinforce(theta0=(1.0,)), "theta0 must be two finite numbers"),
         (lambda: simple_es(population=5, mirrored=True), "population must be even"),
-        (lambda: simple_es(sigma=0), "sigma must be in"),
+        (lambda: simple_es(sigma=0), "sigma must be a finite number > 0"),
     ],
 )
 def test_bad_input(call, match):

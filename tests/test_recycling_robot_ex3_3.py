@@ -85,5 +85,5 @@ def test_action_masks_for_maskable_ppo():
 
 @pytest.mark.parametrize(("kw", "name"), [({"alpha": 1.2}, "alpha"), ({"beta": -0.1}, "beta")])
 def test_probabilities_outside_unit_interval_are_rejected(kw, name):
-    with pytest.raises(ValueError, match=rf"{name} must be in \[0.0, 1.0\]"):
+    with pytest.raises(ValueError, match=rf"{name} must be a finite number in \[0, 1\]"):
         _env(**kw)

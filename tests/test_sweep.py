@@ -213,7 +213,7 @@ def test_a_failed_run_is_recorded_and_retried_by_a_rerun(tmp_path):
     assert len(outcome.ok) == 4 and len(outcome.failed) == 4
     failed = outcome.failed[0]
     assert failed["status"] == "failed"
-    assert "alpha must be in (0.0, 1.0], got -1.0" in failed["error"]
+    assert "alpha must be a finite number in (0, 1], got -1.0" in failed["error"]
     assert "Traceback" in failed["traceback"]
     frame = load_results(tmp_path / "s")
     assert sorted(frame["status"]) == ["failed"] * 4 + ["ok"] * 4
@@ -225,7 +225,7 @@ def test_a_failed_run_is_recorded_and_retried_by_a_rerun(tmp_path):
 
 def test_a_bad_value_is_refused_before_the_sweep():
     text = SMALL + "\n[hyperparams.q-learning]\nalpha = [0.5,\n  -1.0]\n"
-    with pytest.raises(SweepError, match=r"^s.toml:8: .* alpha must be in \(0.0, 1.0\], got -1.0"):
+    with pytest.raises(SweepError, match=r"^s.toml:8: .* alpha must be a finite number in \(0, 1\], got -1.0"):
         parse_sweep(text, source="s.toml")
 
 

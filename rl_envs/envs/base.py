@@ -13,6 +13,7 @@ from gymnasium import spaces
 from gymnasium.error import InvalidAction
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.checks import check_real
 from rl_envs.envs.grid import GridLayout
 from rl_envs.model import TabularModel, check_finite
 
@@ -270,8 +271,5 @@ def check_range(
     name: str, value: float, low: float, high: float, *, open_low: bool = False
 ) -> float:
     """Validate a finite number in [low, high] (``open_low``: in (low, high]), naming it
-    in the error."""
-    value = check_reward(name, value)
-    if not ((low < value) if open_low else (low <= value)) or not value <= high:
-        raise ValueError(f"{name} must be in {'(' if open_low else '['}{low}, {high}], got {value}")
-    return value
+    in the error (:func:`rl_envs.checks.check_real`)."""
+    return check_real(name, value, low=low, high=high, low_open=open_low)

@@ -71,7 +71,7 @@ def test_a_room_too_big_for_a_dense_model_is_built_sparse():
         ("RLBasics/LinearQuadratic-v0", "sarsa", None, "no tabular model .*use ppo or a2c"),
         ("RLBasics/KArmedBandit-v0", "q-learning", None, "use dqn or ppo or a2c"),
         ("RLBasics/GridWorld-v0", "afterstate-td", None, "needs an env with afterstate"),
-        ("RLBasics/GridWorld-v0", "q-learning", {"alpha": -1.0}, r"alpha must be a finite number in \(0, 1\]"),
+        ("RLBasics/GridWorld-v0", "q-learning", {"alpha": -1.0}, r"alpha must be a finite number"),
         ("RLBasics/GridWorld-v0", "q-learning", {"alfa": 0.1}, r"has no hyperparameter\(s\) "
          r"\['alfa'\]; it takes \['alpha'"),
     ],

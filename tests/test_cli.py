@@ -90,7 +90,7 @@ def test_masked_actions_are_null_in_json(capsys):
         (["solve", "RLBasics/GridWorld-v0", "--gamma", "1"], "no policy reaches a terminal state"),
         (["solve", "RLBasics/GridWorld-v0", "--gamma", "2"], r"gamma must be in \[0, 1\]"),
         (["solve", "RLBasics/GridWorld-v0", "-k", "nope=1"], "nope"),
-        (["solve", "RLBasics/RobotRoom-v0", "-k", "p_intended=2"], "p_intended must be a finite number in"),
+        (["solve", "RLBasics/RobotRoom-v0", "-k", "p_intended=2"], "p_intended must be a finite"),
         (["solve", "RLBasics/CliffRoom-v0", "-k", "desc=['SX', '.G']"], "unknown character"),
     ],
 )

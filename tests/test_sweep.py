@@ -225,7 +225,8 @@ def test_a_failed_run_is_recorded_and_retried_by_a_rerun(tmp_path):
 
 def test_a_bad_value_is_refused_before_the_sweep():
     text = SMALL + "\n[hyperparams.q-learning]\nalpha = [0.5,\n  -1.0]\n"
-    with pytest.raises(SweepError, match=r"^s.toml:8: .* alpha must be a finite number in \(0, 1\], got -1.0"):
+    expected = r"^s.toml:8: .* alpha must be a finite number in \(0, 1\], got -1.0"
+    with pytest.raises(SweepError, match=expected):
         parse_sweep(text, source="s.toml")
 
 

@@ -10,13 +10,13 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_real
+from rl_envs.checks import check_int, check_real
 
 #: Rows of ``P`` must sum to one within this tolerance.
 ROW_SUM_ATOL = 1e-9
@@ -28,6 +28,135 @@ DENSE_AUTO_BYTES = 4 * 2**20
 Sparse = scipy.sparse.csr_array
 
 
+class ReadOnlyArray(np.ndarray):
+    """A NumPy array that cannot be changed: what every array of a :class:`TabularModel`
+    (and of a solver's result) is.
+
+    Its memory is an immutable ``bytes`` object, so neither item assignment, in-place
+    arithmetic, ``out=`` nor ``setflags(write=True)`` (on the array or on any of its
+    ``base`` arrays) can write it; and its attributes (``shape``, ``dtype``, ...) cannot
+    be reassigned. Views of it (slices, ``reshape``, ``.T``) are read-only arrays too;
+    everything that computes new numbers (arithmetic, reductions, ``@``, fancy indexing,
+    :meth:`copy`) returns an ordinary, writable :class:`numpy.ndarray`. Make one with
+    :func:`readonly`.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if not self.flags.writeable:  # (a writable copy made by a numpy function is free)
+            raise AttributeError(f"a read-only model array's {name!r} cannot be set")
+        super().__setattr__(name, value)
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"a read-only model array's {name!r} cannot be deleted")
+
+    def __array_wrap__(self, arr: Any, context: Any = None, return_scalar: bool = False) -> Any:
+        arr = arr.view(np.ndarray)
+        return arr[()] if return_scalar else arr
+
+    def __getitem__(self, key: Any) -> Any:
+        out = super().__getitem__(key)
+        # a fancy-indexed copy is new, writable memory: an ordinary array
+        return (
+            out.view(np.ndarray) if isinstance(out, ReadOnlyArray) and out.flags.writeable else out
+        )
+
+    def copy(self, order: Literal["C", "F", "A", "K"] = "C") -> NDArray:  # type: ignore[override]
+        return np.array(self, order=order, copy=True)
+
+    def __copy__(self) -> NDArray:
+        return self.copy()
+
+    def __deepcopy__(self, memo: Any) -> NDArray:
+        return self.copy()
+
+    def __reduce__(self) -> Any:
+        return self.view(np.ndarray).__reduce__()  # unpickles as an ordinary array
+
+
+def _is_readonly(arr: Any) -> bool:
+    """Whether ``arr`` is a :class:`ReadOnlyArray` (its memory an immutable ``bytes``)."""
+    if not isinstance(arr, ReadOnlyArray):
+        return False
+    base = arr
+    while isinstance(base, np.ndarray):
+        base = base.base
+    return isinstance(base, bytes)
+
+
+def readonly(x: ArrayLike, dtype: Any = None) -> ReadOnlyArray:
+    """``x`` as a :class:`ReadOnlyArray` of ``dtype``: ``x`` itself when it already is one
+    (it cannot change, so it is shared), else a copy whose memory is an immutable ``bytes``
+    object (one copy: the finished array takes no more memory than ``x``)."""
+    if _is_readonly(x) and (dtype is None or x.dtype == dtype):  # type: ignore[union-attr]
+        return x  # type: ignore[return-value]
+    arr = np.asarray(x, dtype=dtype)
+    if arr.dtype.hasobject:
+        raise ValueError(f"a model array must hold numbers, got dtype {arr.dtype}")
+    flat = np.frombuffer(arr.tobytes(), dtype=arr.dtype)
+    return flat.reshape(arr.shape).view(ReadOnlyArray)
+
+
+class ReadOnlyCSR(scipy.sparse.csr_array):
+    """A :class:`scipy.sparse.csr_array` whose parts cannot be changed: the sparse ``P`` and
+    ``R`` of a :class:`TabularModel`.
+
+    ``data``, ``indices`` and ``indptr`` are :class:`ReadOnlyArray`, and no attribute
+    (``data``, ``indices``, ``indptr``, ``_shape``, ...) can be reassigned or deleted, so
+    neither in-place arithmetic (``P *= 2``) nor ``P[s, t] = x`` nor ``P.data = ...`` gets
+    through. Reading works as on any ``csr_array`` (``P @ V``, slicing, ``.T``,
+    ``.tocsc()``, ``.toarray()``), and every operation that builds a new matrix returns an
+    ordinary ``csr_array``. ``.tocsr()`` returns the matrix itself, and ``.copy()`` and
+    pickling give ordinary, writable ``csr_array`` copies.
+    """
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> Any:
+        # scipy builds the results of operations with ``self.__class__(...)``: plain ones
+        return scipy.sparse.csr_array(*args, **kwargs)
+
+    @classmethod
+    def freeze(
+        cls, data: ArrayLike, indices: ArrayLike, indptr: ArrayLike, shape: tuple[int, int]
+    ) -> ReadOnlyCSR:
+        """The matrix of canonical CSR parts (sorted, unique column indices in every row),
+        each made a :class:`ReadOnlyArray` (shared when it already is one)."""
+        obj = scipy.sparse.csr_array.__new__(cls)
+        parts = (readonly(data), readonly(indices), readonly(indptr))
+        scipy.sparse.csr_array.__init__(obj, parts, shape=shape, copy=False)
+        for name, part in zip(("data", "indices", "indptr"), parts, strict=True):
+            now = getattr(obj, name)
+            if now is part:
+                continue
+            same = (
+                now.dtype == part.dtype
+                and now.shape == part.shape
+                and now.__array_interface__["data"][0] == part.__array_interface__["data"][0]
+            )
+            # scipy keeps a plain view of the part (np.asarray), or converted it: a copy
+            object.__setattr__(obj, name, part if same else readonly(now))
+        object.__setattr__(obj, "_has_sorted_indices", True)
+        object.__setattr__(obj, "_has_canonical_format", True)
+        object.__setattr__(obj, "_locked", True)
+        return obj
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if self.__dict__.get("_locked"):
+            raise AttributeError(f"a model's sparse matrix is read-only: {name!r} cannot be set")
+        super().__setattr__(name, value)
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"a model's sparse matrix is read-only: {name!r} cannot be deleted")
+
+    def __reduce__(self) -> Any:
+        return (
+            _csr,
+            (np.asarray(self.data), np.asarray(self.indices), np.asarray(self.indptr), self.shape),
+        )
+
+
+def _csr(data: NDArray, indices: NDArray, indptr: NDArray, shape: tuple[int, int]) -> Sparse:
+    return Sparse((data, indices, indptr), shape=shape)
+
+
 def check_finite(name: str, value: float) -> float:
     """``value`` as a float, or a ValueError naming ``name`` if it is not a finite number
     (the one check of every constant a model or an env is built from; see
@@ -35,10 +164,15 @@ def check_finite(name: str, value: float) -> float:
     return check_real(name, value)
 
 
-def _readonly(x: ArrayLike, dtype: type) -> NDArray:
-    arr = np.array(x, dtype=dtype, copy=True)
-    arr.setflags(write=False)
-    return arr
+def _readonly(x: ArrayLike, dtype: type) -> ReadOnlyArray:
+    return readonly(x, dtype)
+
+
+def _terminal_mask(terminal: ArrayLike, S: int) -> NDArray[np.bool_]:
+    mask = np.asarray(terminal, dtype=np.bool_)
+    if mask.shape != (S,):
+        raise ValueError(f"terminal must have shape ({S},), got {mask.shape}")
+    return mask
 
 
 def _first(mask: NDArray[np.bool_]) -> tuple[int, ...]:
@@ -81,10 +215,13 @@ def _dense_pair(P_in: ArrayLike, R_in: ArrayLike) -> tuple[NDArray, NDArray, int
 
 
 def _canonical(M: Any, name: str, shape: tuple[int, ...] | None = None) -> Sparse:
-    M = Sparse(M, dtype=np.float64, copy=True)
+    """``M`` as a canonical float ``csr_array``: a model's own :class:`ReadOnlyCSR` is shared
+    (it cannot change), anything else copied."""
+    if not isinstance(M, ReadOnlyCSR) or M.dtype != np.float64:
+        M = Sparse(M, dtype=np.float64, copy=True)
+        M.sum_duplicates()  # sorted indices, one entry per (row, column)
     if shape is not None and M.shape != shape:
         raise ValueError(f"{name} must have the shape of P {shape}, got {M.shape}")
-    M.sum_duplicates()  # sorted indices, one entry per (row, column)
     return M
 
 
@@ -101,6 +238,20 @@ def _row_ids(M: Sparse) -> NDArray[np.int64]:
     return np.repeat(np.arange(M.shape[0], dtype=np.int64), np.diff(M.indptr))
 
 
+def _row_of(indptr: NDArray, i: int) -> int:
+    """The row of a CSR matrix that holds entry ``i``."""
+    return int(np.searchsorted(indptr, i, side="right")) - 1
+
+
+def _row_sums(data: NDArray, indptr: NDArray) -> NDArray[np.float64]:
+    """``Σ`` of every CSR row's entries, in order (0 for an empty row); no per-entry array."""
+    sums = np.zeros(indptr.size - 1)
+    full = np.flatnonzero(indptr[1:] > indptr[:-1])
+    if full.size:
+        sums[full] = np.add.reduceat(data, indptr[full])
+    return sums
+
+
 def _on_pattern(P: Sparse, M: Sparse) -> NDArray[np.float64]:
     """The entries of ``M`` at the positions of ``P``'s entries (0 where ``M`` has none)."""
     cols = P.shape[1]
@@ -114,10 +265,12 @@ def _on_pattern(P: Sparse, M: Sparse) -> NDArray[np.float64]:
     return out
 
 
-def _sparse_pair(P_in: Any, R_in: Any) -> tuple[Sparse, Sparse, int, int]:
+def _sparse_pair(P_in: Any, R_in: Any) -> tuple[ReadOnlyCSR, ReadOnlyCSR, int, int]:
     """Validate and copy a sparse ``(P, R)`` of shape ``(S·A, S)``; ``R`` is stored on
     ``P``'s pattern (entries where ``P = 0`` do not matter and are dropped). Indices are
-    int32 when they fit (half the memory traffic of a sweep)."""
+    int32 when they fit (half the memory traffic of a sweep). A :class:`ReadOnlyCSR` is
+    validated like any input but shared, not copied; no temporary holds one number per
+    entry beyond a boolean."""
     if not scipy.sparse.issparse(R_in):
         raise ValueError("R must be sparse like P, of shape (S*A, S); got a dense R")
     P = _canonical(P_in, "P")
@@ -132,74 +285,85 @@ def _sparse_pair(P_in: Any, R_in: Any) -> tuple[Sparse, Sparse, int, int]:
             "them by probability"
         )
     R = _canonical(R_in, "R", P.shape)
-    rows = _row_ids(P)
     for bad, what in ((~np.isfinite(P.data), "is not finite"), (P.data < 0, "is negative")):
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"P[{_pair(rows[i], A)}, {P.indices[i]}] = {P.data[i]} {what}")
+            row = _row_of(P.indptr, i)
+            raise ValueError(f"P[{_pair(row, A)}, {P.indices[i]}] = {P.data[i]} {what}")
     if not np.isfinite(R.data).all():
         i = int(np.flatnonzero(~np.isfinite(R.data))[0])
         raise ValueError(
-            f"R[{_pair(_row_ids(R)[i], A)}, {R.indices[i]}] = {R.data[i]} is not finite"
+            f"R[{_pair(_row_of(R.indptr, i), A)}, {R.indices[i]}] = {R.data[i]} is not finite"
         )
-    same_pattern = np.array_equal(R.indptr, P.indptr) and np.array_equal(R.indices, P.indices)
+    same_pattern = (R.indices is P.indices and R.indptr is P.indptr) or (
+        np.array_equal(R.indptr, P.indptr) and np.array_equal(R.indices, P.indices)
+    )
     reward = R.data if same_pattern else _on_pattern(P, R)
-    keep = P.data != 0.0
-    data, indices, rows, reward = P.data[keep], P.indices[keep], rows[keep], reward[keep]
-    sums = np.bincount(rows, weights=data, minlength=P.shape[0])
+    data, indices, indptr = P.data, P.indices, P.indptr
+    zero = data == 0.0
+    if zero.any():
+        keep = ~zero
+        ends = np.r_[0, np.cumsum(keep)]
+        data, indices, reward, indptr = data[keep], indices[keep], reward[keep], ends[indptr]
+    del zero
+    sums = _row_sums(data, indptr)
     bad = np.abs(sums - 1.0) > ROW_SUM_ATOL
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise ValueError(
             f"P[{_pair(row, A)}] sums to {float(sums[row]):.12g}, not 1 (tolerance {ROW_SUM_ATOL})"
         )
-    counts = np.bincount(rows, minlength=P.shape[0])
+    del sums, bad
     small = max(P.shape[0], data.size) < 2**31 - 1
     idx_type = np.int32 if small else np.int64
-    indptr = np.zeros(P.shape[0] + 1, idx_type)
-    np.cumsum(counts, out=indptr[1:])
-    indices = indices.astype(idx_type)
-    P = Sparse((data, indices, indptr), shape=P.shape)
-    R = Sparse((reward, indices, indptr), shape=P.shape)
-    for arr in (P.data, P.indices, P.indptr, R.data):
-        arr.setflags(write=False)
-    return P, R, S, A
+    indices = readonly(indices, idx_type)
+    indptr = readonly(indptr, idx_type)
+    return (
+        ReadOnlyCSR.freeze(data, indices, indptr, P.shape),
+        ReadOnlyCSR.freeze(reward, indices, indptr, P.shape),
+        S,
+        A,
+    )
 
 
 def _flat(P: Any, R: Any, S: int, A: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """``(indptr, next_state, prob, reward)`` over rows ``s·A + a``, entries with ``P > 0``."""
     if scipy.sparse.issparse(P):
-        out = (P.indptr.astype(np.int64), P.indices.astype(np.int64), P.data, R.data)
-    else:
-        P2 = P.reshape(S * A, S)
-        rows, nxt = np.nonzero(P2)
-        indptr = np.zeros(S * A + 1, np.int64)
-        np.cumsum(np.bincount(rows, minlength=S * A), out=indptr[1:])
-        out = (indptr, nxt.astype(np.int64), P2[rows, nxt], R.reshape(S * A, S)[rows, nxt])
-    for arr in out:
-        arr.setflags(write=False)
-    return out
+        return (readonly(P.indptr, np.int64), readonly(P.indices, np.int64), P.data, R.data)
+    P2 = P.reshape(S * A, S)
+    rows, nxt = np.nonzero(P2)
+    indptr = np.zeros(S * A + 1, np.int64)
+    np.cumsum(np.bincount(rows, minlength=S * A), out=indptr[1:])
+    out = (indptr, nxt.astype(np.int64), P2[rows, nxt], R.reshape(S * A, S)[rows, nxt])
+    return tuple(readonly(x) for x in out)  # type: ignore[return-value]
 
 
 def _check_terminal_rows(flat: tuple, terminal: NDArray[np.bool_], A: int) -> None:
-    """Every row of a terminal state must stay put with probability 1 and pay nothing."""
+    """Every row of a terminal state must stay put with probability 1 and pay nothing.
+    Only the terminal rows' entries are read."""
     indptr, nxt, prob, rew = flat
-    rows = np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
-    s_of = rows // A
-    stay = terminal[s_of] & (nxt == s_of)
-    kept = np.bincount(rows[stay], weights=prob[stay], minlength=indptr.size - 1)
     term_rows = np.flatnonzero(np.repeat(terminal, A))
-    leaks = term_rows[np.abs(kept[term_rows] - 1.0) > ROW_SUM_ATOL]
+    if not term_rows.size:
+        return
+    counts = indptr[term_rows + 1] - indptr[term_rows]
+    local = np.repeat(np.arange(term_rows.size), counts)
+    entry = indptr[term_rows][local] + (np.arange(local.size) - np.r_[0, np.cumsum(counts)][local])
+    s_of = term_rows[local] // A
+    stay = nxt[entry] == s_of
+    kept = np.bincount(local[stay], weights=prob[entry][stay], minlength=term_rows.size)
+    leaks = np.flatnonzero(np.abs(kept - 1.0) > ROW_SUM_ATOL)
     if leaks.size:
-        s, a = divmod(int(leaks[0]), A)
+        s, a = divmod(int(term_rows[leaks[0]]), A)
         raise ValueError(
             f"terminal state {s} must be absorbing: P[{s}, {a}, {s}] = {kept[leaks[0]]}, not 1"
         )
-    paid = stay & (rew != 0.0)
+    paid = stay & (rew[entry] != 0.0)
     if paid.any():
         i = int(np.flatnonzero(paid)[0])
-        s, a = divmod(int(rows[i]), A)
-        raise ValueError(f"terminal state {s} must pay no reward: R[{s}, {a}, {s}] = {rew[i]}")
+        s, a = divmod(int(term_rows[local[i]]), A)
+        raise ValueError(
+            f"terminal state {s} must pay no reward: R[{s}, {a}, {s}] = {rew[entry[i]]}"
+        )
 
 
 @dataclass(frozen=True)
@@ -268,6 +432,14 @@ class TabularModel:
             raise ValueError(f"initial[{s}] = {initial[s]} is not a probability")
         if abs(initial.sum() - 1.0) > ROW_SUM_ATOL:
             raise ValueError(f"initial sums to {float(initial.sum()):.12g}, not 1")
+        on_end = np.flatnonzero(terminal & (initial > 0))
+        if on_end.size:
+            shown = ", ".join(str(s) for s in on_end[:10]) + (", ..." if on_end.size > 10 else "")
+            raise ValueError(
+                f"initial puts probability on terminal state(s) {shown} (initial[{on_end[0]}] = "
+                f"{initial[on_end[0]]}): an episode cannot start where it has already ended; "
+                "give start probability only to non-terminal states"
+            )
         empty = ~mask.any(axis=1) & ~terminal
         if empty.any():
             raise ValueError(f"action_mask leaves non-terminal state {_first(empty)[0]} no action")
@@ -293,8 +465,7 @@ class TabularModel:
         _check_terminal_rows(flat, terminal, A)
         object.__setattr__(self, "_flat", flat)
         indptr, _, prob, rew = flat
-        reward = np.add.reduceat(prob * rew, indptr[:-1]).reshape(S, A)
-        reward.setflags(write=False)
+        reward = readonly(np.add.reduceat(prob * rew, indptr[:-1]).reshape(S, A))
         object.__setattr__(self, "_reward", reward)
 
     # ------------------------------------------------------------------ properties
@@ -465,9 +636,8 @@ class TabularModel:
         most :data:`DENSE_AUTO_BYTES` together, sparse otherwise. This is how models too large
         for ``(S, A, S)`` arrays are built, without a Python loop per transition.
         """
-        S, A = int(n_states), int(n_actions)
-        if S < 1 or A < 1:
-            raise ValueError(f"n_states and n_actions must be >= 1, got {S} and {A}")
+        S = check_int("n_states", n_states, low=1)
+        A = check_int("n_actions", n_actions, low=1)
         cols = [np.asarray(x).ravel() for x in (s, a, t, prob, reward)]
         if len({c.size for c in cols}) != 1:
             sizes = [c.size for c in cols]
@@ -477,8 +647,8 @@ class TabularModel:
         for name, c in zip(("s", "a", "t"), cols[:3], strict=True):
             if c.dtype.kind not in "iu":
                 raise ValueError(f"{name} must hold integer indices, got dtype {c.dtype}")
-        s_, a_, t_ = (c.astype(np.int64) for c in cols[:3])
-        p_, r_ = (c.astype(np.float64) for c in cols[3:])
+        s_, a_, t_ = (c.astype(np.int64, copy=False) for c in cols[:3])
+        p_, r_ = (c.astype(np.float64, copy=False) for c in cols[3:])
         for name, idx, n in (("s", s_, S), ("a", a_, A), ("t", t_, S)):
             bad = (idx < 0) | (idx >= n)
             if bad.any():
@@ -488,35 +658,190 @@ class TabularModel:
         if neg.any():
             i = int(np.flatnonzero(neg)[0])
             raise ValueError(f"prob[{i}] = {p_[i]} is not a probability")
-        shape = (S * A, S)
-        # one stable sort by (row, successor); repeats are merged by summing over runs
+        del neg
         key = (s_ * A + a_) * S + t_
-        order = np.argsort(key, kind="stable")
-        key = key[order]
-        first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-        prob_sum = np.add.reduceat(p_[order], first)
-        mass = np.add.reduceat((p_ * r_)[order], first)
-        key, keep = key[first], prob_sum > 0
-        key, prob_sum, mass = key[keep], prob_sum[keep], mass[keep]
+        if key.size == 1 or bool((key[1:] > key[:-1]).all()):
+            # already one entry per (s, a, t), in order: nothing to sort or merge
+            prob_sum, mass = p_, p_ * r_
+        else:
+            # one stable sort by (row, successor); repeats are merged by summing over runs
+            order = np.argsort(key, kind="stable")
+            key = key[order]
+            first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+            prob_sum = np.add.reduceat(p_[order], first)
+            mass = np.add.reduceat((p_ * r_)[order], first)
+            del order
+            key = key[first]
+        keep = prob_sum > 0
+        if not keep.all():
+            key, prob_sum, mass = key[keep], prob_sum[keep], mass[keep]
+        del keep
         counts = np.bincount(key // S, minlength=S * A)
-        indptr = np.zeros(S * A + 1, np.int64)
-        np.cumsum(counts, out=indptr[1:])
-        P = Sparse((prob_sum, key % S, indptr), shape=shape)
-        R = Sparse((mass / prob_sum, key % S, indptr), shape=shape)
-        if sparse is None:
-            sparse = 2 * S * A * S * 8 > DENSE_AUTO_BYTES
-        if not sparse:
-            P = P.toarray().reshape(S, A, S)
-            R = R.toarray().reshape(S, A, S)
-        return cls(
-            P=P,
-            R=R,
+        parts = [key % S, prob_sum, mass]
+        del key, prob_sum, mass, s_, a_, t_, p_, r_, cols  # _from_csr frees each part early
+        return cls._from_csr(
+            (S, A),
+            counts,
+            parts,
             terminal=terminal,
             initial=initial,
             action_mask=action_mask,
             state_names=state_names,
             action_names=action_names,
+            sparse=sparse,
         )
+
+    @classmethod
+    def from_successor_table(
+        cls,
+        next_state: ArrayLike,
+        prob: ArrayLike,
+        reward: ArrayLike,
+        *,
+        terminal: ArrayLike,
+        initial: ArrayLike,
+        action_mask: ArrayLike | None = None,
+        state_names: tuple[str, ...] | None = None,
+        action_names: tuple[str, ...] | None = None,
+        sparse: bool | None = None,
+        absorbing_terminals: bool = False,
+    ) -> TabularModel:
+        """Build a model from ``K`` candidate successors of every pair: ``next_state[s, a, k]``
+        (an ``(S, A, K)`` integer array) with probability ``prob[s, a, k]`` and reward
+        ``reward[s, a, k]`` (both broadcast to that shape).
+
+        The model is the one :meth:`from_transitions` builds from the flattened table, the
+        same to the last bit: a pair's equal successors add their probabilities (in the order
+        of ``k``) and average their rewards by probability, and candidates of probability 0
+        are dropped. It is built row by row, without sorting all transitions: a room's grid
+        builders use it, and the build holds a few copies of the table at most.
+
+        ``absorbing_terminals=True`` replaces the rows of the terminal states, whatever the
+        table says for them, with the absorbing, reward-free self-loops a model requires
+        (as :meth:`from_toy_text` does).
+        """
+        t_in = np.asarray(next_state)
+        if t_in.ndim != 3 or 0 in t_in.shape:
+            raise ValueError(
+                f"next_state must have shape (S, A, K) with S, A, K >= 1, got {t_in.shape}"
+            )
+        if t_in.dtype.kind not in "iu":
+            raise ValueError(f"next_state must hold integer indices, got dtype {t_in.dtype}")
+        S, A, K = t_in.shape
+        low, high = int(t_in.min()), int(t_in.max())
+        if low < 0 or high >= S:
+            bad = np.unravel_index(int(np.argmax((t_in < 0) | (t_in >= S))), t_in.shape)
+            where = ", ".join(str(int(i)) for i in bad)
+            raise ValueError(f"next_state[{where}] = {t_in[bad]} is not in 0..{S - 1}")
+        try:
+            p_in = np.broadcast_to(np.asarray(prob, np.float64), t_in.shape)
+            r_in = np.broadcast_to(np.asarray(reward, np.float64), t_in.shape)
+        except ValueError:
+            raise ValueError(
+                f"prob and reward must broadcast to next_state's shape {t_in.shape}, got "
+                f"{np.shape(prob)} and {np.shape(reward)}"
+            ) from None
+        neg = ~(p_in >= 0)
+        if neg.any():
+            bad = np.unravel_index(int(np.argmax(neg)), t_in.shape)
+            raise ValueError(
+                f"prob[{', '.join(str(int(i)) for i in bad)}] = {p_in[bad]} is not a probability"
+            )
+        del neg
+        rows = S * A
+        idx_type = np.int32 if S < 2**31 - 1 else np.int64
+        t = t_in.reshape(rows, K).astype(idx_type)  # the work copies, sorted in place
+        p = p_in.reshape(rows, K).copy()
+        m = p * r_in.reshape(rows, K)
+        if absorbing_terminals:
+            ends = np.flatnonzero(np.repeat(_terminal_mask(terminal, S), A))
+            t[ends] = (ends // A)[:, None]
+            p[ends], m[ends] = 0.0, 0.0
+            p[ends, 0] = 1.0
+        if K > 1:
+            # a stable sort of every row by successor: adjacent exchanges for a few
+            # outcomes (no (S·A, K) index array), np.argsort for more
+            if K <= 4:
+                for sweep in range(K - 1):
+                    for j in range(K - 1 - sweep):
+                        swap = np.flatnonzero(t[:, j] > t[:, j + 1])
+                        for arr in (t, p, m):
+                            arr[swap, j], arr[swap, j + 1] = arr[swap, j + 1], arr[swap, j]
+            else:
+                order = np.argsort(t, axis=1, kind="stable")
+                t, p, m = (np.take_along_axis(x, order, axis=1) for x in (t, p, m))
+                del order
+            # runs of equal successors merge as in from_transitions: the same np.add.reduceat
+            # over the same runs in the same order, so the same bits
+            new_run = np.ones((rows, K), bool)
+            np.not_equal(t[:, 1:], t[:, :-1], out=new_run[:, 1:])
+            runs = new_run.sum(axis=1)
+            first = np.flatnonzero(new_run)
+            del new_run
+            t = t.ravel()[first]
+            p = np.add.reduceat(p.ravel(), first)
+            m = np.add.reduceat(m.ravel(), first)
+            del first
+        else:
+            runs = np.full(rows, 1)
+            t, p, m = t.ravel(), p.ravel(), m.ravel()
+        keep = p > 0
+        counts = runs
+        if not keep.all():
+            dropped = np.flatnonzero(~keep)
+            row_of = np.searchsorted(np.cumsum(runs), dropped, side="right")
+            counts = runs - np.bincount(row_of, minlength=rows)
+            t, p, m = t[keep], p[keep], m[keep]
+        parts = [t, p, m]
+        del keep, t, p, m  # _from_csr frees each part as soon as it is frozen
+        return cls._from_csr(
+            (S, A),
+            counts,
+            parts,
+            terminal=terminal,
+            initial=initial,
+            action_mask=action_mask,
+            state_names=state_names,
+            action_names=action_names,
+            sparse=sparse,
+        )
+
+    @classmethod
+    def _from_csr(
+        cls,
+        SA: tuple[int, int],
+        counts: NDArray,
+        parts: list[NDArray],
+        *,
+        sparse: bool | None,
+        **kwargs: Any,
+    ) -> TabularModel:
+        """The model of merged CSR rows: ``counts`` entries per row ``s·A + a``, and
+        ``parts = [indices, prob, mass]``: their successors, probabilities and ``Σ p·r``
+        (the list is emptied, so that each array is freed once it is frozen). The sparse
+        matrices are made read-only here, once, and the model shares them."""
+        indices, prob, mass = parts
+        parts.clear()
+        S, A = SA
+        shape = (S * A, S)
+        small = max(S * A, indices.size) < 2**31 - 1
+        idx_type = np.int32 if small else np.int64
+        indptr = np.zeros(S * A + 1, idx_type)
+        np.cumsum(counts, out=indptr[1:])
+        indptr = readonly(indptr)
+        indices = readonly(indices, idx_type)
+        reward = mass / prob
+        del mass
+        P = ReadOnlyCSR.freeze(prob, indices, indptr, shape)
+        del prob
+        R = ReadOnlyCSR.freeze(reward, indices, indptr, shape)
+        del reward
+        if sparse is None:
+            sparse = 2 * S * A * S * 8 > DENSE_AUTO_BYTES
+        if not sparse:
+            P = P.toarray().reshape(S, A, S)
+            R = R.toarray().reshape(S, A, S)
+        return cls(P=P, R=R, **kwargs)
 
     @classmethod
     def from_toy_text(cls, env: Any) -> TabularModel:

@@ -42,7 +42,8 @@ def random_mdp(seed, S, A, *, n_terminal=0, masked=False, episodic=False):
     R[terminal] = 0.0
     mask = rng.random((S, A)) < 0.7 if masked else np.ones((S, A), bool)
     mask[np.arange(S), rng.integers(0, A, S)] = True
-    return TabularModel(P=P, R=R, terminal=terminal, initial=np.full(S, 1 / S), action_mask=mask)
+    start = ~terminal / (~terminal).sum()  # episodes start only in non-terminal states
+    return TabularModel(P=P, R=R, terminal=terminal, initial=start, action_mask=mask)
 
 
 def assert_solvers_agree(m, gamma, atol):
@@ -218,7 +219,7 @@ def test_gamma_outside_unit_interval_is_rejected(gamma):
         lambda: policy_evaluation(m, np.zeros(3, int), gamma=gamma),
         lambda: action_values(m, np.zeros(3), gamma=gamma),
     ):
-        with pytest.raises(ValueError, match=r"gamma must be in \[0, 1\]"):
+        with pytest.raises(ValueError, match=r"gamma must be a finite number in \[0, 1\]"):
             call()
 
 
@@ -241,7 +242,7 @@ def test_bad_policies_are_rejected(policy, match):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"tol": 0.0}, "tol must be > 0"),
+        ({"tol": 0.0}, r"tol must be a finite number in \(0, "),
         ({"max_iterations": 0}, "max_iterations must be a positive integer"),
         ({"max_iterations": 2.5}, "max_iterations must be a positive integer"),
     ],

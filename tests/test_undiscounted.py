@@ -33,8 +33,8 @@ def chain_model(P, R, terminal, mask=None):
     terminal = np.asarray(terminal, bool)
     P[terminal], R[terminal] = 0.0, 0.0
     P[terminal, :, terminal] = 1.0
-    S = P.shape[0]
-    return TabularModel(P=P, R=R, terminal=terminal, initial=np.full(S, 1 / S), action_mask=mask)
+    start = ~terminal / (~terminal).sum()  # episodes start only in non-terminal states
+    return TabularModel(P=P, R=R, terminal=terminal, initial=start, action_mask=mask)
 
 
 def cycle_with_exits(up, down, exit_a, exit_b):

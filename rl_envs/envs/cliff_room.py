@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from rl_envs.envs.base import TabularEnv, check_reward
-from rl_envs.envs.grid import ARROWS, GridLayout
+from rl_envs.envs.grid import ARROWS, MAX_BUILD_BYTES, GridLayout
 from rl_envs.model import TabularModel
 
 #: A reconstruction of the deck's lost figure; see :class:`CliffRoomEnv`.
@@ -26,16 +26,22 @@ def cliff_room_model(
     *,
     step_reward: float = -1.0,
     red_reward: float = -2.0,
+    max_bytes: int | None = MAX_BUILD_BYTES,
 ) -> TabularModel:
     """The exact model of a room with deterministic moves.
 
     A move pays for the cell it ends in: ``red_reward`` for a red cell ``R``, ``step_reward``
     for any other (``.``, ``S``, ``G``). A move into a wall or off the grid stays, and pays
     for the cell it stays in. Goal cells ``G`` are absorbing and end the episode.
+
+    ``desc`` is a list of row strings (or of lists of one-character strings). A room whose
+    build would need more than ``max_bytes`` of memory (default
+    :data:`~rl_envs.envs.grid.MAX_BUILD_BYTES`, 4 GiB; ``None``: no bound) is refused
+    before anything is allocated (:meth:`~rl_envs.envs.grid.GridLayout.parse`).
     """
     step_reward = check_reward("step_reward", step_reward)
     red_reward = check_reward("red_reward", red_reward)
-    layout = GridLayout.parse(desc, allowed=_ALLOWED)
+    layout = GridLayout.parse(desc, allowed=_ALLOWED, outcomes=1, max_bytes=max_bytes)
     n_start, n_goal = len(layout.states_with("S")), len(layout.states_with("G"))
     if n_start != 1 or n_goal < 1:
         raise ValueError(
@@ -44,10 +50,9 @@ def cliff_room_model(
         )
     nxt, _ = layout.moves()
     cost = np.where(layout.chars == "R", red_reward, step_reward)
-    s_idx, a_idx = np.indices(nxt.shape)
     initial = (layout.chars == "S").astype(float)
     return layout.model(
-        s_idx, a_idx, nxt, 1.0, cost[nxt], terminal=layout.chars == "G", initial=initial
+        nxt[:, :, None], 1.0, cost[nxt][:, :, None], terminal=layout.chars == "G", initial=initial
     )
 
 
@@ -98,7 +103,8 @@ class CliffRoomEnv(TabularEnv):
     Terminates on entering a goal ``G``. ``gymnasium.make`` truncates after 200 steps.
 
     ## Arguments
-    ``desc``, ``step_reward=-1``, ``red_reward=-2``, ``gamma=1.0``, ``render_mode``.
+    ``desc``, ``step_reward=-1``, ``red_reward=-2``, ``gamma=1.0``, ``render_mode``,
+    ``max_bytes`` (the largest build allowed, see :func:`cliff_room_model`).
 
     ## References
     Technical University of Munich, "Artificial Intelligence in Automotive Technology",
@@ -127,8 +133,11 @@ class CliffRoomEnv(TabularEnv):
         red_reward: float = -2.0,
         gamma: float = 1.0,
         render_mode: str | None = None,
+        max_bytes: int | None = MAX_BUILD_BYTES,
     ) -> None:
-        model = cliff_room_model(desc, step_reward=step_reward, red_reward=red_reward)
+        model = cliff_room_model(
+            desc, step_reward=step_reward, red_reward=red_reward, max_bytes=max_bytes
+        )
         super().__init__(
             model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma, render_mode=render_mode
         )

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from rl_envs.envs.base import TabularEnv, check_reward
-from rl_envs.envs.grid import ARROWS, GridLayout
+from rl_envs.envs.grid import ARROWS, MAX_BUILD_BYTES, GridLayout
 from rl_envs.model import TabularModel
 
 #: Example 3.5: A in row 0, col 1 jumps to A' (``a``) in row 4; B in col 3 to B' (``b``) in row 2.
@@ -27,17 +27,23 @@ def gridworld_model(
     a_reward: float = 10.0,
     b_reward: float = 5.0,
     off_grid_reward: float = -1.0,
+    max_bytes: int | None = MAX_BUILD_BYTES,
 ) -> TabularModel:
     """The exact model of the gridworld (a continuing task: no terminal state).
 
     Every action in ``A`` moves to ``a`` (A') paying ``a_reward``, every action in ``B`` to
     ``b`` (B') paying ``b_reward``; elsewhere a move off the grid (or into ``#``) leaves the
     state unchanged and pays ``off_grid_reward``, and every other move pays 0.
+
+    ``desc`` is a list of row strings (or of lists of one-character strings). A room whose
+    build would need more than ``max_bytes`` of memory (default
+    :data:`~rl_envs.envs.grid.MAX_BUILD_BYTES`, 4 GiB; ``None``: no bound) is refused
+    before anything is allocated (:meth:`~rl_envs.envs.grid.GridLayout.parse`).
     """
     a_reward = check_reward("a_reward", a_reward)
     b_reward = check_reward("b_reward", b_reward)
     off_grid_reward = check_reward("off_grid_reward", off_grid_reward)
-    layout = GridLayout.parse(desc, allowed=".#AaBb")
+    layout = GridLayout.parse(desc, allowed=".#AaBb", outcomes=1, max_bytes=max_bytes)
     for src, dst in (("A", "a"), ("B", "b")):
         n_src, n_dst = len(layout.states_with(src)), len(layout.states_with(dst))
         if n_src > 1 or n_dst > 1 or n_src != n_dst:
@@ -52,9 +58,12 @@ def gridworld_model(
         for s, t in zip(layout.states_with(src), layout.states_with(dst), strict=True):
             nxt[s] = t
             rew[s] = float(value)
-    s_idx, a_idx = np.indices(nxt.shape)
     return layout.model(
-        s_idx, a_idx, nxt, 1.0, rew, terminal=np.zeros(S, bool), initial=np.full(S, 1.0 / S)
+        nxt[:, :, None],
+        1.0,
+        rew[:, :, None],
+        terminal=np.zeros(S, bool),
+        initial=np.full(S, 1.0 / S),
     )
 
 
@@ -91,7 +100,8 @@ class GridWorldEnv(TabularEnv):
 
     ## Arguments
     ``desc``, ``a_reward=10``, ``b_reward=5``, ``off_grid_reward=-1``, ``gamma=0.9``,
-    ``render_mode`` (``"ansi"`` or ``"rgb_array"``).
+    ``render_mode`` (``"ansi"`` or ``"rgb_array"``), ``max_bytes`` (the largest build
+    allowed, see :func:`gridworld_model`).
 
     ## References
     Sutton & Barto, *Reinforcement Learning: An Introduction*, 2nd ed. (2018), Example 3.5
@@ -121,9 +131,14 @@ class GridWorldEnv(TabularEnv):
         off_grid_reward: float = -1.0,
         gamma: float = 0.9,
         render_mode: str | None = None,
+        max_bytes: int | None = MAX_BUILD_BYTES,
     ) -> None:
         model = gridworld_model(
-            desc, a_reward=a_reward, b_reward=b_reward, off_grid_reward=off_grid_reward
+            desc,
+            a_reward=a_reward,
+            b_reward=b_reward,
+            off_grid_reward=off_grid_reward,
+            max_bytes=max_bytes,
         )
         super().__init__(
             model, GridLayout.parse(desc, allowed=".#AaBb"), gamma=gamma, render_mode=render_mode

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from rl_envs.envs.base import TabularEnv, check_range, check_reward
-from rl_envs.envs.grid import ARROWS, GridLayout
+from rl_envs.envs.grid import ARROWS, MAX_BUILD_BYTES, GridLayout
 from rl_envs.model import TabularModel
 
 #: Figure 17.1: wall at (row 1, col 1), +1 at (0, 3), -1 at (1, 3), start at (2, 0).
@@ -27,6 +27,7 @@ def robot_room_model(
     goal_reward: float = 1.0,
     pit_reward: float = -1.0,
     p_intended: float = 0.8,
+    max_bytes: int | None = MAX_BUILD_BYTES,
 ) -> TabularModel:
     """The exact model of the 4x3 world.
 
@@ -34,12 +35,17 @@ def robot_room_model(
     ``(1 - p_intended) / 2``. A move into a wall or off the grid stays. Every step pays
     ``step_reward``; the step that enters ``+`` (``-``) additionally pays ``goal_reward``
     (``pit_reward``), and both end the episode.
+
+    ``desc`` is a list of row strings (or of lists of one-character strings). A room whose
+    build would need more than ``max_bytes`` of memory (default
+    :data:`~rl_envs.envs.grid.MAX_BUILD_BYTES`, 4 GiB; ``None``: no bound) is refused
+    before anything is allocated (:meth:`~rl_envs.envs.grid.GridLayout.parse`).
     """
     p_intended = check_range("p_intended", p_intended, 0.0, 1.0)
     step_reward = check_reward("step_reward", step_reward)
     goal_reward = check_reward("goal_reward", goal_reward)
     pit_reward = check_reward("pit_reward", pit_reward)
-    layout = GridLayout.parse(desc, allowed=_ALLOWED)
+    layout = GridLayout.parse(desc, allowed=_ALLOWED, outcomes=3, max_bytes=max_bytes)
     if len(layout.states_with("S")) != 1:
         raise ValueError(
             f"desc must have exactly one start 'S', got {len(layout.states_with('S'))}"
@@ -48,23 +54,19 @@ def robot_room_model(
         raise ValueError("desc must have at least one terminal cell '+' or '-'")
     S = layout.n_states
     nxt, _ = layout.moves()
-    s_idx, a_idx = np.indices(nxt.shape)
     p_side = (1.0 - p_intended) / 2.0
     bonus = np.zeros(S)
     bonus[layout.states_with("+")] = goal_reward
     bonus[layout.states_with("-")] = pit_reward
-    parts = []
-    for turn, p in ((0, p_intended), (1, p_side), (-1, p_side)):
-        # two slips may land on the same cell (both into walls: stay); the model adds them
-        t = nxt[:, (np.arange(4) + turn) % 4]
-        parts.append((s_idx, a_idx, t, np.full(t.shape, p), step_reward + bonus[t]))
-    s_, a_, t_, p_, r_ = (np.concatenate([part[k].ravel() for part in parts]) for k in range(5))
+    # outcome k of action a: the intended move, then the two slips at right angles; two
+    # slips may land on the same cell (both into walls: stay), and the model adds them
+    turned = [(np.arange(4) + turn) % 4 for turn in (0, 1, -1)]
+    t = np.stack([nxt[:, cols] for cols in turned], axis=2)
+    del nxt
     return layout.model(
-        s_,
-        a_,
-        t_,
-        p_,
-        r_,
+        t,
+        np.array([p_intended, p_side, p_side]),
+        step_reward + bonus[t],
         terminal=np.isin(layout.chars, ["+", "-"]),
         initial=(layout.chars == "S").astype(float),
     )
@@ -109,7 +111,8 @@ class RobotRoomEnv(TabularEnv):
 
     ## Arguments
     ``desc``, ``step_reward=-0.04``, ``goal_reward=1``, ``pit_reward=-1``,
-    ``p_intended=0.8``, ``gamma=1.0``, ``render_mode``.
+    ``p_intended=0.8``, ``gamma=1.0``, ``render_mode``, ``max_bytes`` (the largest build
+    allowed, see :func:`robot_room_model`).
 
     ## References
     Russell & Norvig, *Artificial Intelligence: A Modern Approach*, 3rd ed. (2010), section
@@ -140,6 +143,7 @@ class RobotRoomEnv(TabularEnv):
         p_intended: float = 0.8,
         gamma: float = 1.0,
         render_mode: str | None = None,
+        max_bytes: int | None = MAX_BUILD_BYTES,
     ) -> None:
         model = robot_room_model(
             desc,
@@ -147,6 +151,7 @@ class RobotRoomEnv(TabularEnv):
             goal_reward=goal_reward,
             pit_reward=pit_reward,
             p_intended=p_intended,
+            max_bytes=max_bytes,
         )
         super().__init__(
             model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma, render_mode=render_mode

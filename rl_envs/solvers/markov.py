@@ -21,7 +21,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.model import TabularModel
+from rl_envs.model import TabularModel, readonly
 from rl_envs.solvers.tabular import ImproperPolicyError, _improper_states, policy_matrix
 
 __all__ = ["Absorption", "absorbing_chain"]
@@ -42,6 +42,10 @@ class Absorption:
     steps: NDArray[np.float64]
     probabilities: NDArray[np.float64]
     terminal_states: NDArray[np.intp]
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "probabilities", "terminal_states"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
 
 def absorbing_chain(model: TabularModel, policy: ArrayLike | None = None) -> Absorption:

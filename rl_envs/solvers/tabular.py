@@ -63,7 +63,8 @@ import scipy.sparse.csgraph
 import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.model import ROW_SUM_ATOL, Sparse, TabularModel
+from rl_envs.checks import check_gamma, check_int, check_real
+from rl_envs.model import ROW_SUM_ATOL, Sparse, TabularModel, readonly
 
 __all__ = [
     "ConvergenceError",
@@ -120,8 +121,8 @@ class Solution:
     gamma: float
 
     def __post_init__(self) -> None:
-        for arr in (self.V, self.Q, self.policy):
-            arr.setflags(write=False)
+        for name in ("V", "Q", "policy"):  # read-only for good (see rl_envs.model.readonly)
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
     @property
     def optimal_actions(self) -> NDArray[np.bool_]:
@@ -130,24 +131,31 @@ class Solution:
 
 
 # ---------------------------------------------------------------------------- checks
-def _check_gamma(gamma: float) -> float:
-    gamma = float(gamma)
-    if not 0.0 <= gamma <= 1.0:
-        raise ValueError(f"gamma must be in [0, 1], got {gamma}")
-    return gamma
+#: A stopping tolerance (``tol``, ``theta``) may be at most this fraction of the model's
+#: reward scale ``max |r(s, a)|`` (over the available actions of non-terminal states).
+TOL_MAX_FRACTION = 1e-3
 
 
-def _check_positive(name: str, value: float) -> float:
-    value = float(value)
-    if not value > 0:
-        raise ValueError(f"{name} must be > 0, got {value}")
-    return value
+def _check_tolerance(name: str, value: object, model: TabularModel) -> float:
+    """A stopping tolerance: a finite number in ``(0, TOL_MAX_FRACTION · max |r(s, a)|]``.
 
-
-def _check_iterations(max_iterations: int) -> int:
-    if int(max_iterations) != max_iterations or max_iterations < 1:
-        raise ValueError(f"max_iterations must be a positive integer, got {max_iterations!r}")
-    return int(max_iterations)
+    The first sweep from zero changes the values by ``max |r|``, so a tolerance at or above
+    it stops there, whatever the answer; below the bound, the guarantee of a sweep whose
+    change is below ``tol`` (within ``tol·γ/(1-γ)`` of the fixed point for γ < 1) is within
+    0.1% of ``max |r|/(1-γ)``, the largest any value can be. A model that pays nothing
+    anywhere (every value 0) takes any positive tolerance."""
+    pays = model.action_mask & ~model.terminal[:, None]
+    scale = float(np.abs(model.reward[pays]).max(initial=0.0))
+    high = TOL_MAX_FRACTION * scale if scale > 0 else np.inf
+    try:
+        return check_real(name, value, low=0.0, high=high, low_open=True)
+    except ValueError as exc:
+        if not np.isfinite(high):
+            raise
+        raise ValueError(
+            f"{exc} (at most {TOL_MAX_FRACTION:g} x this model's largest |r(s, a)|, {scale:g}: "
+            "a larger tolerance can stop the sweeps before the values mean anything)"
+        ) from None
 
 
 def policy_matrix(model: TabularModel, policy: ArrayLike) -> NDArray[np.float64]:
@@ -331,7 +339,7 @@ def _raise_improper(states: NDArray[np.intp], who: str) -> None:
 # ---------------------------------------------------------------------------- building blocks
 def action_values(model: TabularModel, V: ArrayLike, *, gamma: float) -> NDArray[np.float64]:
     """One-step lookahead ``q(s, a) = r(s, a) + γ Σ_t P[s, a, t] V[t]``; ``-inf`` where masked."""
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     V = np.asarray(V, dtype=np.float64)
     if V.shape != (model.n_states,):
         raise ValueError(f"V must have shape ({model.n_states},), got {V.shape}")
@@ -465,7 +473,8 @@ def policy_evaluation(
     would take ~20 s; see :func:`_solve_large`). ``method="iterative"`` repeats the
     synchronous backup ``v ← r_π + γ P_π v`` from ``v = 0`` until the largest change is
     below ``theta`` (Sutton & Barto, section 4.1), raising :class:`ConvergenceError` after
-    ``max_iterations`` sweeps.
+    ``max_iterations`` sweeps; ``theta`` must be in ``(0, TOL_MAX_FRACTION · max |r(s, a)|]``,
+    as ``tol`` in :func:`value_iteration`.
 
     ``horizon=H`` gives instead the exact expected return of the first ``H`` steps,
     ``Σ_{k<H} (γ P_π)^k r_π`` (the value an episode truncated after ``H`` steps collects);
@@ -475,17 +484,16 @@ def policy_evaluation(
         ImproperPolicyError: ``gamma == 1``, no ``horizon``, and the policy does not
             terminate from every state.
     """
-    gamma = _check_gamma(gamma)
+    gamma = check_gamma(gamma)
     pi = policy_matrix(model, policy)
     P_pi = model.policy_chain(pi)
     r_pi = np.einsum("sa,sa->s", model.reward, pi)
     live = ~model.terminal
     if horizon is not None:
-        if int(horizon) != horizon or horizon < 0:
-            raise ValueError(f"horizon must be a non-negative integer, got {horizon!r}")
+        horizon = check_int("horizon", horizon, low=0)
         r_pi[model.terminal] = 0.0
         V = np.zeros(model.n_states)
-        for _ in range(int(horizon)):
+        for _ in range(horizon):
             V = r_pi + gamma * (P_pi @ V)
         return V
     if gamma == 1.0:
@@ -513,8 +521,8 @@ def policy_evaluation(
         return V
     if method != "iterative":
         raise ValueError(f"method must be 'exact' or 'iterative', got {method!r}")
-    theta = _check_positive("theta", theta)
-    max_iterations = _check_iterations(max_iterations)
+    theta = _check_tolerance("theta", theta, model)
+    max_iterations = check_int("max_iterations", max_iterations, low=1)
     r_pi[model.terminal] = 0.0
     for _ in range(max_iterations):
         V_new = r_pi + gamma * (P_pi @ V)
@@ -796,7 +804,10 @@ def value_iteration(
 
     Synchronous sweeps ``v ← max_a [r + γ P v]`` from ``V0`` (zeros) until the largest change
     in a sweep is below ``tol``; for γ < 1 the iterate is then within ``tol·γ/(1-γ)`` of v*.
-    ``iterations`` reports the sweeps done.
+    ``iterations`` reports the sweeps done. ``tol`` must be a finite number in
+    ``(0, TOL_MAX_FRACTION · max |r(s, a)|]`` (:data:`TOL_MAX_FRACTION` = 1e-3; the largest
+    ``|r|`` over available actions of non-terminal states): a larger one could stop after
+    the first sweep, and this bound keeps the guarantee within 0.1% of ``max |r|/(1-γ)``.
 
     With ``exact=True`` (the default) the greedy policy of the last iterate is then evaluated
     exactly; when one improvement step confirms it optimal (no action better by more than
@@ -825,9 +836,9 @@ def value_iteration(
         UnboundedRewardError: γ = 1 and a loop of positive average reward.
         ConvergenceError: ``max_iterations`` sweeps without meeting ``tol``.
     """
-    gamma = _check_gamma(gamma)
-    tol = _check_positive("tol", tol)
-    max_iterations = _check_iterations(max_iterations)
+    gamma = check_gamma(gamma)
+    tol = _check_tolerance("tol", tol, model)
+    max_iterations = check_int("max_iterations", max_iterations, low=1)
     V = np.zeros(model.n_states) if V0 is None else np.array(V0, dtype=np.float64)
     if V.shape != (model.n_states,):
         raise ValueError(f"V0 must have shape ({model.n_states},), got {V.shape}")
@@ -862,11 +873,11 @@ def q_value_iteration(
 ) -> Solution:
     """Q-value iteration ``Q ← r + γ P max_a' Q`` (Géron, chapter 18), on action values.
 
-    Same fixed point as :func:`value_iteration`, with the same graph checks and errors
-    under γ = 1, and the same start: ``Q = 0``, except under γ = 1 on a model with a loop of
-    zero average reward, where it is ``q`` of a terminating policy's values (see
-    :func:`value_iteration`). ``V`` and ``Q`` are the raw iterate (its ties are decided on
-    it); the γ = 1 loop check uses the exact values of its greedy policy.
+    Same fixed point as :func:`value_iteration`, with the same bound on ``tol``, the same
+    graph checks and errors under γ = 1, and the same start: ``Q = 0``, except under γ = 1
+    on a model with a loop of zero average reward, where it is ``q`` of a terminating
+    policy's values (see :func:`value_iteration`). ``V`` and ``Q`` are the raw iterate (its
+    ties are decided on it); the γ = 1 loop check uses the exact values of its greedy policy.
 
     With ``raise_on_max=False`` it stops quietly after ``max_iterations`` sweeps and returns
     the (possibly unconverged) iterate, which is how a fixed-iteration-count lecture example
@@ -875,9 +886,9 @@ def q_value_iteration(
     best expected return of ``k`` steps (under γ = 1, that of an episode truncated after
     ``k`` steps: FrozenLake's 0.74 for 100), and an unconverged iterate gets no loop check.
     """
-    gamma = _check_gamma(gamma)
-    tol = _check_positive("tol", tol)
-    max_iterations = _check_iterations(max_iterations)
+    gamma = check_gamma(gamma)
+    tol = _check_tolerance("tol", tol, model)
+    max_iterations = check_int("max_iterations", max_iterations, low=1)
     loops = gamma == 1.0 and _check_undiscounted(model)
     r = _masked_reward(model)
     available = np.isfinite(r)
@@ -1013,8 +1024,8 @@ def policy_iteration(
             improper ``policy0``.
         UnboundedRewardError: γ = 1 and a loop of positive average reward.
     """
-    gamma = _check_gamma(gamma)
-    max_iterations = _check_iterations(max_iterations)
+    gamma = check_gamma(gamma)
+    max_iterations = check_int("max_iterations", max_iterations, low=1)
     loops = gamma == 1.0 and _check_undiscounted(model)
     if policy0 is not None:
         policy = np.asarray(policy0)

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.checks import check_int, check_real, check_seed
 from rl_envs.envs.base import check_range
 
 #: Methods ``run_testbed`` knows, and their parameters (defaults in ``_METHOD_DEFAULTS``).
@@ -57,9 +58,7 @@ def softmax(Q: ArrayLike, tau: float, axis: int = -1) -> NDArray[np.float64]:
     Deck 003's table: Q = (1, 2, -3) gives (0.0180, 0.9820, < 0.0001) at τ = 0.25 and
     (0.3366, 0.3400, 0.3234) at τ = 100.
     """
-    tau = float(tau)
-    if not tau > 0:
-        raise ValueError(f"tau must be > 0, got {tau}")
+    tau = check_real("tau", tau, low=0.0, low_open=True)
     z = np.asarray(Q, dtype=np.float64) / tau
     z = np.exp(z - z.max(axis=axis, keepdims=True))  # shifted: no overflow at small τ
     return z / z.sum(axis=axis, keepdims=True)
@@ -71,8 +70,8 @@ def expected_max_reward(k: int = 10, q_mean: float = 0.0, q_std: float = 1.0) ->
     q_mean + q_std ∫ x · k φ(x) Φ(x)^(k-1) dx.  For k = 10: 1.5388."""
     from scipy import integrate, stats
 
-    if int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive integer, got {k!r}")
+    k = check_int("k", k, low=1)
+    q_mean, q_std = check_real("q_mean", q_mean), check_real("q_std", q_std, low=0.0)
 
     def x_times_density_of_max(x: float) -> float:
         return x * k * stats.norm.pdf(x) * stats.norm.cdf(x) ** (k - 1)
@@ -144,16 +143,18 @@ def _params(method: str, kwargs: dict[str, Any]) -> tuple[dict[str, Any], dict[s
         raise TypeError(f"{method}: unknown parameter(s) {unknown}; known: {sorted(known)}")
     p = {**_METHOD_DEFAULTS[method], **{k: v for k, v in kwargs.items() if k not in _ENV_DEFAULTS}}
     env = {**_ENV_DEFAULTS, **{k: v for k, v in kwargs.items() if k in _ENV_DEFAULTS}}
-    if int(env["k"]) != env["k"] or env["k"] < 2:
-        raise ValueError(f"k must be an integer >= 2, got {env['k']!r}")
+    env["k"] = check_int("k", env["k"], low=2)
+    env["q_mean"] = check_real("q_mean", env["q_mean"])
     for name in ("q_std", "reward_std", "walk_std"):
-        check_range(name, env[name], 0.0, np.inf)
+        env[name] = check_real(name, env[name], low=0.0)
     if "epsilon" in p:
         p["epsilon"] = check_range("epsilon", p["epsilon"], 0.0, 1.0)
     if "c" in p:
         p["c"] = check_range("c", p["c"], 0.0, np.inf)
-    if "tau" in p and not float(p["tau"]) > 0:
-        raise ValueError(f"tau must be > 0, got {p['tau']}")
+    if "tau" in p:
+        p["tau"] = check_real("tau", p["tau"], low=0.0, low_open=True)
+    if "initial" in p:
+        p["initial"] = check_real("initial", p["initial"])
     if p.get("alpha") is not None:
         p["alpha"] = check_range("alpha", p["alpha"], 0.0, 1.0, open_low=True)
     if "baseline" in p:
@@ -303,9 +304,8 @@ def run_testbed(
     ``standard_normal((k, runs))`` (the walk).
     """
     p, env = _params(method, kwargs)
-    if int(runs) != runs or runs < 1 or int(steps) != steps or steps < 1:
-        raise ValueError(f"runs and steps must be positive integers, got {runs!r}, {steps!r}")
-    runs, steps, k = int(runs), int(steps), int(env["k"])
+    runs, steps = check_int("runs", runs, low=1), check_int("steps", steps, low=1)
+    seed, k = check_seed("seed", seed), env["k"]
     if window is None:
         window = max(1, steps // 10)
     integer = isinstance(window, int | np.integer) and not isinstance(window, bool)
@@ -478,6 +478,8 @@ def reproduce_figure(
     once per testbed (e.g. a tqdm bar's ``update``)."""
     if number not in FIGURES:
         raise ValueError(f"figure must be one of {list(FIGURES)}, got {number!r}")
+    runs, steps = check_int("runs", runs, low=1), check_int("steps", steps, low=1)
+    seed = check_seed("seed", seed)  # before any testbed runs
     spec = FIGURES[number]
     jobs: list[tuple[str, float | None, str, dict[str, Any]]] = [
         (c.label, None, c.method, c.params) for c in spec.curves

@@ -11,8 +11,10 @@ env's model, never from rollouts.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
+import math
 import os
 import tempfile
 import time
@@ -35,10 +37,13 @@ from baselines.truth import (
     aggregate,
     curve_row,
     first_optimal,
+    is_toy_text,
     optimal_since,
     truth_for,
 )
+from rl_envs.checks import check_choice, check_gamma, check_int, check_real, check_seed
 from rl_envs.envs.bandit import KArmedBanditEnv
+from rl_envs.envs.base import TabularEnv
 from rl_envs.envs.linear_quadratic import LinearQuadraticEnv
 
 #: Keys every ``--json`` result has (sweeps and acceptance checks read them).
@@ -77,6 +82,7 @@ class Comparison:
         wall_seconds: training and judging time.
         report: the text grids (exact vs learned).
         judgement: the final judgement, with its arrays.
+        gamma: the discount it was trained with and judged under.
     """
 
     env_id: str
@@ -92,6 +98,7 @@ class Comparison:
     wall_seconds: float
     report: str
     judgement: Judgement = field(repr=False)
+    gamma: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the required keys at the top level, then everything else."""
@@ -100,6 +107,7 @@ class Comparison:
             "algo": self.algo,
             "timesteps": self.timesteps,
             "seed": self.seed,
+            "gamma": self.gamma,
             **self.metrics,
             "wall_seconds": self.wall_seconds,
             "steps_to_optimal": self.steps_to_optimal,
@@ -301,6 +309,7 @@ def compare(
     progress_bar: bool = False,
     verbose: int = 0,
     tasks: int | None = None,
+    gamma: float | None = None,
 ) -> Comparison:
     """Train ``algo`` on ``env_id`` and judge it against the env's exact solution.
 
@@ -324,7 +333,12 @@ def compare(
         progress_bar: draw a tqdm bar on stderr.
         verbose: SB3's verbosity (1: its log table on stdout).
         tasks: bandits only: how many tasks (default :data:`BANDIT_TASKS`).
+        gamma: the discount the learner trains with and the exact truth uses (default: the
+            env's textbook gamma; required for gymnasium's toy_text envs, which have none,
+            e.g. ``FrozenLake-v1``); it replaces the hyperparameters' own ``gamma``.
+            Bandits and the LQ system have a fixed one.
     """
+    seed = check_seed("seed", seed)
     plan = plan_run(
         env_id,
         algo=algo,
@@ -332,6 +346,7 @@ def compare(
         hyperparams=hyperparams,
         eval_freq=eval_freq,
         tasks=tasks,
+        gamma=gamma,
     )
     env_id, entry, budget = plan.env_id, plan.entry, plan.budget
     if out is not None:
@@ -341,11 +356,11 @@ def compare(
     run = _Run(env_id, algo, budget, seed, entry, plan.eval_freq, progress_bar, verbose, out)
     env = gym.make(env_id)
     if algo in LEARNERS:
-        result, agent, truth = _train_tabular(run, truth_for(env))
+        result, agent, truth = _train_tabular(run, truth_for(env, gamma=plan.gamma))
     elif plan.tasks is not None:
         result, agent, truth = _train_bandit(run, env.unwrapped, plan.tasks)
     else:
-        result, agent, truth = _train_single(run, truth_for(env))
+        result, agent, truth = _train_single(run, truth_for(env, gamma=plan.gamma))
     env.close()
     if out is not None:
         _save(result, agent, truth, out)
@@ -365,6 +380,7 @@ class RunPlan:
         budget: environment steps (bandit: pulls per task).
         eval_freq: steps between exact evaluations.
         tasks: bandit tasks, None for every other env.
+        gamma: the discount asked for (None: the env's own).
     """
 
     env_id: str
@@ -373,6 +389,7 @@ class RunPlan:
     budget: int
     eval_freq: int
     tasks: int | None
+    gamma: float | None = None
 
 
 def plan_run(
@@ -383,18 +400,18 @@ def plan_run(
     hyperparams: str | Path | dict[str, Any] | None = None,
     eval_freq: int | None = None,
     tasks: int | None = None,
+    gamma: float | None = None,
 ) -> RunPlan:
     """Everything :func:`compare` checks before it trains: the env id, the learner and
-    whether it can learn this env, every hyperparameter name, the budget, ``eval_freq``
-    and ``tasks``. Raises ValueError naming the argument and its allowed values; sweeps
-    call it on every run before starting any."""
+    whether it can learn this env, every hyperparameter name and value (a tabular
+    learner's by the learner itself, an SB3 learner's by :func:`check_sb3_values`), the
+    budget, ``eval_freq``, ``tasks`` and ``gamma``. Raises ValueError naming the argument
+    and its allowed values; sweeps call it on every run before starting any."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
-    if ":" in env_id:  # gymnasium's "module:Namespace/Id-v0": import the module, keep the id
-        module, env_id = env_id.split(":", 1)
-        importlib.import_module(module)
-    if env_id not in gym.registry:
-        raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}")
+    env_id = resolve_env_id(env_id)
+    if gamma is not None:
+        gamma = check_gamma(gamma)
     from baselines.config import load_hyperparams
 
     if isinstance(hyperparams, dict):
@@ -414,26 +431,77 @@ def plan_run(
                 f"{algo} has no hyperparameter(s) {unknown}; it takes "
                 f"{sorted(hyperparameter_names(algo) - {'n_timesteps'})}"
             )
+        if gamma is not None:
+            _check_gamma_settable(env, env_id)
+        truth_gamma = getattr(env.unwrapped, "gamma", None) if gamma is None else gamma
+        _check_judgeable(env, env_id, truth_gamma)
         if algo in LEARNERS:
-            _check_values(env, algo, entry)
+            _check_values(env, algo, entry, truth_gamma)
+        else:
+            if gamma is not None and "gamma" in entry:
+                entry["gamma"] = gamma  # the discount asked for replaces the file's
+            check_sb3_values(algo, entry, truth_gamma, env_id)
     finally:
         env.close()
     if tasks is not None and not bandit:
         raise ValueError(f"tasks is for bandit envs only; {env_id} is not one")
     if bandit:
-        tasks = BANDIT_TASKS if tasks is None else tasks
-        if not _whole(tasks) or tasks < 1:
-            raise ValueError(f"tasks must be a positive integer, got {tasks!r}")
-        tasks = int(tasks)
-    budget = timesteps if timesteps is not None else entry.get("n_timesteps", 100_000)
-    if not _whole(budget) or budget < 1:
-        raise ValueError(f"timesteps must be a positive integer, got {budget!r}")
-    budget = int(budget)
+        tasks = check_int("tasks", BANDIT_TASKS if tasks is None else tasks, low=1)
+    if timesteps is not None:
+        budget = check_int("timesteps", timesteps, low=1)
+    else:  # rl-zoo3 files write budgets as floats (n_timesteps: !!float 1e5)
+        budget = entry.get("n_timesteps", 100_000)
+        if not _whole(budget) or budget < 1:
+            raise ValueError(f"n_timesteps must be a positive integer, got {budget!r}")
+        budget = int(budget)
     entry["n_timesteps"] = budget
-    eval_freq = max(1, budget // 50) if eval_freq is None else eval_freq
-    if not _whole(eval_freq) or eval_freq < 1:
-        raise ValueError(f"eval_freq must be a positive integer, got {eval_freq!r}")
-    return RunPlan(env_id, algo, entry, budget, int(eval_freq), tasks)
+    eval_freq = check_int(
+        "eval_freq", max(1, budget // 50) if eval_freq is None else eval_freq, low=1
+    )
+    return RunPlan(env_id, algo, entry, budget, eval_freq, tasks, gamma)
+
+
+def resolve_env_id(env_id: str) -> str:
+    """A registered env id, with gymnasium's ``module:`` prefix imported and dropped, or a
+    ValueError listing the RLBasics ids."""
+    if not isinstance(env_id, str):
+        raise ValueError(f"env_id must be a string, got {env_id!r}")
+    if ":" in env_id:  # gymnasium's "module:Namespace/Id-v0": import the module, keep the id
+        module, env_id = env_id.split(":", 1)
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            raise ValueError(f"cannot import {module!r} for {env_id!r}: {exc}") from None
+    if env_id not in gym.registry:
+        raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(rl_envs.ENV_IDS)}")
+    return env_id
+
+
+def _check_judgeable(env: gym.Env, env_id: str, gamma: float | None) -> None:
+    """Refuse an env with no exact truth, or a gymnasium toy_text env without a gamma
+    (its model is exact, its discount is the user's to choose), before any training."""
+    base = env.unwrapped
+    if isinstance(base, TabularEnv | KArmedBanditEnv | LinearQuadraticEnv):
+        return
+    if not is_toy_text(base):
+        raise TypeError(
+            f"{type(base).__name__} has no exact tabular model (env.unwrapped.model); compare "
+            "needs an RLBasics env (rlbasics envs) or a gymnasium toy_text env "
+            "(FrozenLake-v1, CliffWalking-v1, Taxi-v3)"
+        )
+    if gamma is None:
+        raise ValueError(
+            f"{env_id} has no textbook gamma: choose the discount the learner is judged "
+            "under with --gamma G (compare(..., gamma=G)), e.g. --gamma 0.99"
+        )
+
+
+def _check_gamma_settable(env: gym.Env, env_id: str) -> None:
+    """A gamma can be chosen for a tabular env, not for a bandit (a pull's value is its
+    reward) or the LQ system (a finite horizon, undiscounted)."""
+    base = env.unwrapped
+    if isinstance(base, KArmedBanditEnv | LinearQuadraticEnv):
+        raise ValueError(f"gamma is fixed for {env_id} (γ = {base.gamma}); drop --gamma / gamma=")
 
 
 def _whole(value: Any) -> bool:
@@ -459,7 +527,117 @@ def hyperparameter_names(algo: str) -> set[str]:
     return (params - {"self", "env", "policy", "seed", "device", "verbose"}) | _RUN_KEYS
 
 
-def _check_values(env: gym.Env, algo: str, entry: dict[str, Any]) -> None:
+def _schedule(name: str, value: Any, *, optional: bool = False) -> None:
+    """A step size or clip range: a number > 0, rl-zoo3's ``"lin_X"`` (X > 0, decaying
+    linearly to 0) or a callable schedule (``progress_remaining -> value``)."""
+    if (optional and value is None) or callable(value):
+        return
+    if isinstance(value, str) and value.startswith("lin_"):
+        try:
+            x = float(value[4:])
+        except ValueError:
+            x = None
+        if x is not None and math.isfinite(x) and x > 0:
+            return
+    try:
+        check_real(name, value, low=0.0, low_open=True)
+    except ValueError:
+        none = "None, " if optional else ""
+        raise ValueError(
+            f"{name} must be {none}a finite number > 0, 'lin_X' (X > 0: linear decay from X "
+            f"to 0) or a schedule (a callable), got {value!r}"
+        ) from None
+
+
+def _train_freq(name: str, value: Any) -> None:
+    """SB3's ``train_freq``: a positive integer (steps), or ``[n, "step" | "episode"]``."""
+    if isinstance(value, list | tuple) and len(value) == 2:
+        check_int(name, value[0], low=1)
+        check_choice(f"{name}'s unit", value[1], ("step", "episode"))
+        return
+    try:
+        check_int(name, value, low=1)
+    except ValueError:
+        raise ValueError(
+            f"{name} must be a positive integer or [n, 'step' | 'episode'], got {value!r}"
+        ) from None
+
+
+def _flag(name: str, value: Any) -> bool:
+    return check_choice(name, value, (True, False))
+
+
+def _gamma(name: str, value: Any) -> float:
+    return check_gamma(value, name)
+
+
+def _positive_or_none(name: str, value: Any) -> float | None:
+    return None if value is None else check_real(name, value, low=0.0, low_open=True)
+
+
+_UNIT = functools.partial(check_real, low=0.0, high=1.0)
+_NON_NEGATIVE = functools.partial(check_real, low=0.0)
+_POSITIVE = functools.partial(check_real, low=0.0, low_open=True)
+_COUNT = functools.partial(check_int, low=1)
+#: How each SB3 (and rl-zoo3 run) hyperparameter value is checked, before any training:
+#: numbers are never strings or booleans, counts are integers (``1e4`` is not one).
+_SB3_CHECKS: dict[str, Callable[[str, Any], Any]] = {
+    "learning_rate": _schedule,
+    "clip_range": _schedule,
+    "clip_range_vf": functools.partial(_schedule, optional=True),
+    "gamma": _gamma,
+    "gae_lambda": _UNIT,
+    "tau": _UNIT,
+    "exploration_fraction": _UNIT,
+    "exploration_initial_eps": _UNIT,
+    "exploration_final_eps": _UNIT,
+    "ent_coef": _NON_NEGATIVE,
+    "vf_coef": _NON_NEGATIVE,
+    "max_grad_norm": _POSITIVE,
+    "rms_prop_eps": _POSITIVE,
+    "target_kl": _positive_or_none,
+    "buffer_size": _COUNT,
+    "batch_size": _COUNT,
+    "n_epochs": _COUNT,
+    "n_steps": _COUNT,
+    "target_update_interval": _COUNT,
+    "stats_window_size": _COUNT,
+    "n_envs": _COUNT,
+    "learning_starts": functools.partial(check_int, low=0),
+    # -1 means: as many gradient steps as environment steps; an SDE sample per rollout
+    "gradient_steps": functools.partial(check_int, low=-1),
+    "sde_sample_freq": functools.partial(check_int, low=-1),
+    "train_freq": _train_freq,
+    "normalize_advantage": _flag,
+    "use_sde": _flag,
+    "use_rms_prop": _flag,
+    "optimize_memory_usage": _flag,
+    "policy": functools.partial(
+        check_choice, allowed=("MlpPolicy", "CnnPolicy", "MultiInputPolicy")
+    ),
+}
+
+
+def check_sb3_values(
+    algo: str, entry: dict[str, Any], gamma: float | None, env_id: str = "the env"
+) -> None:
+    """Every SB3 hyperparameter value of ``entry`` that has a type (numbers, counts,
+    switches, schedules), checked before any training: ``learning_rate: abc`` is refused
+    here, naming the key, rather than by an assertion deep inside SB3. Also the file's
+    ``gamma`` against the one the exact truth uses. (``policy_kwargs`` and ``env_wrapper``
+    are parsed, and refused if malformed, when the agent is made.)"""
+    for key, value in entry.items():
+        check = _SB3_CHECKS.get(key)
+        if check is not None:
+            check(key, value)
+    if gamma is not None and "gamma" in entry and abs(float(entry["gamma"]) - gamma) > 1e-12:
+        raise ValueError(
+            f"gamma={entry['gamma']} in the hyperparameters for {env_id}, but the exact truth "
+            f"uses the env's gamma={gamma} (give --gamma to choose another)"
+        )
+
+
+def _check_values(env: gym.Env, algo: str, entry: dict[str, Any], gamma: float | None) -> None:
     """A tabular learner's hyperparameter values, checked by the learner itself: one step
     on ``env`` (its checks run before its first step), so that ``alpha = -1`` is refused
     before a sweep starts rather than in each of its runs."""
@@ -468,7 +646,7 @@ def _check_values(env: gym.Env, algo: str, entry: dict[str, Any]) -> None:
             env,
             steps=1,
             rng=np.random.default_rng(0),
-            gamma=getattr(env.unwrapped, "gamma", None),
+            gamma=gamma,
             callback=None,
             eval_freq=None,
             **{k: v for k, v in entry.items() if k != "n_timesteps"},
@@ -574,6 +752,7 @@ def _train_single(run: _Run, truth: Truth) -> tuple[Comparison, Any, Truth]:
         wall_seconds=time.perf_counter() - start,
         report=truth.report(judgement),
         judgement=judgement,
+        gamma=truth.gamma,
     )
     return result, agent, truth
 
@@ -632,6 +811,7 @@ def _train_tabular(run: _Run, truth: Truth) -> tuple[Comparison, TabularResult, 
         wall_seconds=time.perf_counter() - start,
         report=truth.report(judgement),
         judgement=judgement,
+        gamma=truth.gamma,
     )
     return result, agent, truth
 
@@ -722,6 +902,7 @@ def _train_bandit(run: _Run, env: KArmedBanditEnv, tasks: int) -> tuple[Comparis
         wall_seconds=time.perf_counter() - start,
         report=_bandit_report(metrics) + "\n\n" + "\n\n".join(reports),
         judgement=judgement,
+        gamma=env.gamma,
     )
     return result, agent, truth  # the last task's
 

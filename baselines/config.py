@@ -33,13 +33,32 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
         path = hyperparams_file(algo)
         if not path.is_file():  # no shipped file for this algo: the learner's defaults
             return {}
+    as_dir = isinstance(path, str) and path.endswith(("/", "\\"))  # "DIR/": meant a folder
     path = Path(path)
+    if as_dir and not path.exists():
+        raise ValueError(
+            f"hyperparameter directory {str(path)!r} does not exist (and a directory is not "
+            f"a hyperparameter file: give a YAML file, e.g. {str(path / (algo + '.yml'))!r})"
+        )
+    if path.is_dir():
+        raise ValueError(
+            f"hyperparameter file {str(path)!r} is a directory; give a YAML file in it, "
+            f"e.g. {str(path / (algo + '.yml'))!r}"
+        )
     if not path.is_file():
-        raise ValueError(f"hyperparameter file {str(path)!r} does not exist")
+        missing = next((p for p in reversed(path.parents) if not p.exists()), None)
+        where = (
+            f" (the directory {str(missing)!r} does not exist)"
+            if missing is not None and missing != path
+            else ""
+        )
+        raise ValueError(f"hyperparameter file {str(path)!r} does not exist{where}")
     try:
-        table = yaml.safe_load(path.read_text()) or {}
+        table = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as exc:
         raise ValueError(f"{path}: not valid YAML: {exc}") from None
+    except (UnicodeDecodeError, OSError) as exc:
+        raise ValueError(f"{path}: cannot be read as a UTF-8 YAML file: {exc}") from None
     if not isinstance(table, dict):
         raise ValueError(f"{path}: expected a mapping of env ids to hyperparameters")
     if not shipped and env_id not in table:

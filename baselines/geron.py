@@ -19,6 +19,7 @@ import numpy as np
 
 from baselines.tabular import q_learning
 from baselines.truth import Learned, TabularTruth
+from rl_envs.checks import check_choice, check_int, check_seed
 from rl_envs.solvers import action_values
 
 
@@ -62,8 +63,16 @@ def error_curves(
     ``steps`` steps. DQN trains through :func:`~baselines.compare.compare` for ``dqn_steps``
     (default: the shipped budget) and its curve is that run's exact ``q_error_max``.
     """
+    from baselines.compare import plan_run, resolve_env_id
+
+    env_id = resolve_env_id(env_id)
+    sweeps, steps = check_int("sweeps", sweeps, low=1), check_int("steps", steps, low=1)
+    seed, points = check_seed("seed", seed), check_int("points", points, low=1)
+    dqn = check_choice("dqn", dqn, (True, False))
     env = gym.make(env_id)
     truth = TabularTruth.from_env(env)
+    if dqn:  # DQN's settings too, before anything runs
+        plan_run(env_id, algo="dqn", timesteps=dqn_steps)
     Q_star = truth.solution.Q
     Q = np.where(np.isfinite(Q_star), 0.0, -np.inf)  # Géron's Q_0
     sweep_err = [_q_error(truth, Q)]

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.checks import SEED_MAX, check_choice, check_int, check_real, check_seed
 from rl_envs.envs.base import check_range
 from rl_envs.lq_system import LQSystem
 from rl_envs.solvers.lq import lq_best_stationary, lq_evaluate, lq_solve
@@ -143,9 +144,23 @@ def _truth(system: LQSystem, horizon: int) -> tuple[float, NDArray[np.float64], 
 
 
 def _positive_int(name: str, value: int) -> int:
-    if isinstance(value, bool) or int(value) != value or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
+    return check_int(name, value, low=1)
+
+
+def _flag(name: str, value: bool) -> bool:
+    """A switch: True or False only (``"no"`` is not False, and 1 is not True)."""
+    return check_choice(name, value, (True, False))
+
+
+def _theta0(theta0: ArrayLike) -> NDArray[np.float64]:
+    """The starting (θ1, θ2): two finite numbers (not strings, not booleans)."""
+    try:
+        theta = np.array([check_real("theta0", v) for v in theta0], dtype=np.float64)
+    except (TypeError, ValueError):
+        theta = None
+    if theta is None or theta.shape != (2,):
+        raise ValueError(f"theta0 must be two finite numbers, got {theta0!r}")
+    return theta
 
 
 def _run(
@@ -159,9 +174,7 @@ def _run(
 ) -> LQRun:
     """Drive ``update(k, θ) -> θ'`` for ``iterations`` steps, judging every iterate."""
     iterations = _positive_int("iterations", iterations)
-    theta = np.array(theta0, dtype=np.float64)
-    if theta.shape != (2,) or not np.isfinite(theta).all():
-        raise ValueError(f"theta0 must be two finite numbers, got {theta0!r}")
+    theta = _theta0(theta0)
     thetas, J = [theta.copy()], [lq_evaluate(system, theta, horizon=horizon)]
     stopped = False
     for k in range(iterations):
@@ -214,6 +227,10 @@ def reinforce(
     n = _positive_int("n_trajectories", n_trajectories)
     alpha = check_range("alpha", alpha, 0.0, math.inf, open_low=True)
     std = check_range("policy_std", policy_std, 0.0, math.inf, open_low=True)
+    reward_to_go, baseline = _flag("reward_to_go", reward_to_go), _flag("baseline", baseline)
+    normalize, seed = _flag("normalize", normalize), check_seed("seed", seed)
+    _positive_int("iterations", iterations)
+    theta0 = _theta0(theta0)
     rng = np.random.default_rng(seed)
     params = dict(alpha=alpha, n_trajectories=n, policy_std=std, reward_to_go=reward_to_go,
                   baseline=baseline, normalize=normalize, seed=seed)  # fmt: skip
@@ -265,6 +282,13 @@ def simple_es(
     """
     system = system or LQSystem()
     n = _positive_int("population", population)
+    mirrored, fitness_shaping = (
+        _flag("mirrored", mirrored),
+        _flag("fitness_shaping", fitness_shaping),
+    )
+    seed = check_seed("seed", seed)
+    _positive_int("iterations", iterations)
+    theta0 = _theta0(theta0)
     if mirrored and n % 2:
         raise ValueError(f"population must be even when mirrored, got {n}")
     alpha = check_range("alpha", alpha, 0.0, math.inf, open_low=True)
@@ -307,11 +331,16 @@ def cma_es(
     system = system or LQSystem()
     n = _positive_int("population", population)
     sigma0 = check_range("sigma0", sigma0, 0.0, math.inf, open_low=True)
+    seed = check_seed("seed", seed)
+    _positive_int("iterations", iterations)
+    theta0 = _theta0(theta0)
     rng = np.random.default_rng(seed)
+    # cma seeds NumPy's legacy generator (0..2**32 - 1) and takes 0 for "from the clock":
+    # seed + 1, with the largest seed wrapped to 1
     es = cma.CMAEvolutionStrategy(
         list(np.asarray(theta0, dtype=float)),
         sigma0,
-        {"popsize": n, "seed": seed + 1, "verbose": -9, "tolfun": 0, "tolx": 0,
+        {"popsize": n, "seed": seed % SEED_MAX + 1, "verbose": -9, "tolfun": 0, "tolx": 0,
          "tolflatfitness": 10**9, "tolstagnation": 10**9},
     )  # fmt: skip
     params = dict(population=n, sigma0=sigma0, seed=seed)
@@ -353,6 +382,9 @@ def run_variants(
     """Every variant of ``method`` ("reinforce", "es", "cma") with the deck's settings."""
     if method not in VARIANTS:
         raise ValueError(f"method must be one of {list(VARIANTS)}, got {method!r}")
+    seed = check_seed("seed", seed)  # before the first variant runs
+    if iterations is not None:
+        iterations = _positive_int("iterations", iterations)
     extra = {} if iterations is None else {"iterations": iterations}
     return {
         label: fn(system, seed=seed, **kwargs, **extra) for label, fn, kwargs in VARIANTS[method]

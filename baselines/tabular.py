@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from baselines.truth import Learned
+from rl_envs.checks import check_choice, check_gamma, check_int
 from rl_envs.envs.base import check_range
 
 #: Called with (steps taken, what the learner knows now) every ``eval_freq`` steps, at step
@@ -131,13 +132,12 @@ class _Schedule:
 
 
 def _positive(name: str, value: int) -> int:
-    try:
-        ok = not isinstance(value, bool) and int(value) == value and value >= 1
-    except (TypeError, ValueError, OverflowError):  # "ten", inf, nan
-        ok = False
-    if not ok:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
+    return check_int(name, value, low=1)
+
+
+def _flag(name: str, value: bool) -> bool:
+    """A switch: True or False only (``"no"`` is not False, and 1 is not True)."""
+    return check_choice(name, value, (True, False))
 
 
 class _Run:
@@ -171,7 +171,7 @@ class _Run:
             gamma = getattr(env.unwrapped, "gamma", None)
             if gamma is None:
                 raise ValueError("gamma is required: the env has no textbook gamma")
-        self.gamma = check_range("gamma", gamma, 0.0, 1.0)
+        self.gamma = check_gamma(gamma)
         self.callback = callback
         self.eval_freq = self.budget if eval_freq is None else _positive("eval_freq", eval_freq)
         self.t = 0
@@ -243,10 +243,24 @@ def _policy(run: _Run, policy: ArrayLike | None) -> NDArray[np.float64]:
         mask = getattr(getattr(run.env, "unwrapped", run.env), "model", None)
         mask = np.ones((run.S, run.A), bool) if mask is None else mask.action_mask
         return mask / mask.sum(axis=1, keepdims=True)
-    pi = np.asarray(policy, dtype=float)
+    pi = np.asarray(policy)
+    if pi.dtype.kind not in "iuf":  # strings, booleans, objects: not actions or probabilities
+        raise ValueError(
+            f"policy must be ({run.S},) actions or ({run.S}, {run.A}) probabilities, got {policy!r}"
+        )
+    pi = pi.astype(float)
     if pi.shape == (run.S,):
+        if not (np.isin(pi, np.arange(run.A))).all():
+            raise ValueError(
+                f"policy as ({run.S},) actions must hold integers in 0..{run.A - 1}, got {policy!r}"
+            )
         pi = np.eye(run.A)[pi.astype(int)]
-    if pi.shape != (run.S, run.A) or (pi < 0).any() or not np.allclose(pi.sum(axis=1), 1.0):
+    if (
+        pi.shape != (run.S, run.A)
+        or not np.isfinite(pi).all()
+        or (pi < 0).any()
+        or not np.allclose(pi.sum(axis=1), 1.0)
+    ):
         raise ValueError(
             f"policy must be ({run.S},) actions or ({run.S}, {run.A}) probabilities with rows "
             "summing to 1"
@@ -288,6 +302,7 @@ def mc_prediction(
     constant-α update ``V(S_t) ← V(S_t) + α (G_t − V(S_t))``.
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
+    first_visit = _flag("first_visit", first_visit)
     pi = _policy(run, policy)
     if alpha is not None:
         alpha = check_range("alpha", alpha, 0.0, 1.0, open_low=True)
@@ -347,6 +362,8 @@ def mc_control(
     control: episodes start as the env starts them and follow ε-greedy in ``Q``.
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
+    exploring_starts = _flag("exploring_starts", exploring_starts)
+    first_visit = _flag("first_visit", first_visit)
     tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
     epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
     starts = None

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rl_envs import TabularModel
+from rl_envs.checks import check_gamma
 from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import (
     ImproperPolicyError,
@@ -184,15 +185,26 @@ class TabularTruth:
 
     @classmethod
     def from_env(cls, env: Any, gamma: float | None = None) -> TabularTruth:
+        """The truth of an RLBasics tabular env (under its textbook gamma unless ``gamma``
+        is given) or of a gymnasium toy_text env (``FrozenLake-v1``, ``CliffWalking-v1``,
+        ``Taxi-v3``: the model :meth:`TabularModel.from_toy_text` reads off its ``P``
+        table; ``gamma`` is then required, as such an env has no textbook discount)."""
         base = getattr(env, "unwrapped", env)
+        spec = getattr(env, "spec", None) or getattr(base, "spec", None)
+        if is_toy_text(base):
+            if gamma is None:
+                name = getattr(spec, "id", None) or type(base).__name__
+                raise ValueError(f"{name} has no textbook gamma: give one (gamma=...)")
+            # its states are not cells of an RLBasics layout: the start-state report
+            base = TabularEnv(TabularModel.from_toy_text(base), None, gamma=gamma)
         if not isinstance(base, TabularEnv):
             raise TypeError(
                 f"{type(base).__name__} has no exact tabular model (env.unwrapped.model); "
-                "compare needs an RLBasics tabular env or a system with its own truth"
+                "compare needs an RLBasics tabular env, a gymnasium toy_text env or a "
+                "system with its own truth"
             )
-        spec = getattr(env, "spec", None) or getattr(base, "spec", None)
         horizon = getattr(spec, "max_episode_steps", None) or 1000
-        gamma = base.gamma if gamma is None else float(gamma)
+        gamma = base.gamma if gamma is None else check_gamma(gamma)
         model = base.model
         sol = policy_iteration(model, gamma=gamma)
         uniform = uniform_over(model.action_mask)  # the policy of a table that never learned
@@ -663,18 +675,29 @@ class LQTruth:
 
 
 # ---------------------------------------------------------------------------- dispatch
-def truth_for(env: Any) -> Truth:
+def is_toy_text(env: Any) -> bool:
+    """Whether ``env`` (unwrapped) is a gymnasium toy_text env with a ``P[s][a]`` table that
+    :meth:`TabularModel.from_toy_text` reads (FrozenLake, CliffWalking, Taxi)."""
+    base = getattr(env, "unwrapped", env)
+    return not isinstance(base, TabularEnv) and isinstance(getattr(base, "P", None), dict)
+
+
+def truth_for(env: Any, gamma: float | None = None) -> Truth:
     """The exact truth of an env (one entry per kind of system). A bandit's truth is that of
-    its current task; :func:`~baselines.compare.compare` draws several tasks and judges each."""
+    its current task; :func:`~baselines.compare.compare` draws several tasks and judges each.
+    ``gamma`` (tabular envs only): the discount, default the env's textbook one (required
+    for a gymnasium toy_text env)."""
     from rl_envs.envs.bandit import KArmedBanditEnv
     from rl_envs.envs.linear_quadratic import LinearQuadraticEnv
 
     base = getattr(env, "unwrapped", env)
-    if isinstance(base, KArmedBanditEnv):
-        return BanditTaskTruth(base.q_star, gamma=base.gamma)
-    if isinstance(base, LinearQuadraticEnv):
+    if isinstance(base, KArmedBanditEnv | LinearQuadraticEnv):
+        if gamma is not None:
+            raise ValueError(f"gamma is fixed for {type(base).__name__} (γ = {base.gamma})")
+        if isinstance(base, KArmedBanditEnv):
+            return BanditTaskTruth(base.q_star, gamma=base.gamma)
         return LQTruth.from_env(env)
-    return TabularTruth.from_env(env)
+    return TabularTruth.from_env(env, gamma=gamma)
 
 
 def judge(
@@ -695,7 +718,9 @@ def judge(
     Args:
         env: an env id (``"RLBasics/GridWorld-v0"``) or an env (wrapped or not). A bandit
             is judged on its current task (``env.unwrapped.q_star``): pass the env you
-            trained on, or one made with ``q_star=[...]``.
+            trained on, or one made with ``q_star=[...]``. A gymnasium toy_text env
+            (``"FrozenLake-v1"``) is judged on the exact model of its ``P`` table, under
+            the ``gamma`` you give.
         Q: ``(S, A)`` action values (bandit: ``(k,)``); the greedy choice is the set of
             actions at the maximum (exact ties), see :func:`greedy_actions`.
         V: ``(S,)`` state values: with ``Q`` or ``probs`` judged against what they
@@ -704,7 +729,7 @@ def judge(
         probs: ``(S, A)`` the learner's action distribution (an actor).
         evaluates: ``(S,)`` actions or ``(S, A)`` probabilities: the fixed policy whose
             values ``V`` estimates (prediction learners: TD(0), Monte Carlo).
-        gamma: the discount (default: the env's own).
+        gamma: the discount (default: the env's own; required for a toy_text env).
 
     Raises:
         ValueError: nothing to judge, or arrays of the wrong shape.
@@ -731,7 +756,7 @@ def judge(
             )
         if evaluates is not None and (Q is not None or probs is not None):
             raise ValueError("evaluates is for a prediction (V alone); drop Q and probs")
-        tabular = isinstance(base, TabularEnv)
+        tabular = isinstance(base, TabularEnv) or is_toy_text(base)
         if evaluates is not None and not tabular:
             raise ValueError("evaluates is for tabular envs (a bandit has no state to predict)")
         if gamma is not None and not tabular:

@@ -10,7 +10,7 @@ import json
 import signal
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -18,9 +18,39 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
+from rl_envs.checks import check_gamma, check_int, check_seed
 from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import policy_iteration, value_iteration
 from rl_envs.text import format_grid, policy_symbols, symbol_grid
+
+
+def _arg(check: Callable[..., Any], name: str, parse: type = int, **bounds: Any) -> Callable:
+    """An argparse ``type`` that reads the text as ``parse`` (int or float) and hands it to
+    ``check`` (one of :mod:`rl_envs.checks`): the CLI refuses exactly what a sweep file or
+    the Python API refuses, with the same message. Text that does not parse goes to the
+    check as it is, so that the message says what was expected (``--seed x``: "seed must be
+    an integer in 0..4294967295, got 'x'")."""
+
+    def convert(text: str) -> Any:
+        try:
+            value: Any = parse(text)
+        except ValueError:
+            value = text
+        try:
+            return check(name, value, **bounds)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    convert.__name__ = name  # argparse names the type in some messages
+    return convert
+
+
+_SEED = _arg(check_seed, "seed")
+_GAMMA = _arg(lambda name, value: check_gamma(value, name), "gamma", float)
+
+
+def _count(name: str, low: int = 1) -> Callable:
+    return _arg(check_int, name, low=low)
 
 
 def _parse_kwarg(text: str) -> tuple[str, Any]:
@@ -145,6 +175,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             eval_freq=args.eval_freq,
             progress_bar=not args.no_progress,
             tasks=args.tasks,
+            gamma=args.gamma,
         )
     except (ValueError, TypeError, OSError, ImportError, RuntimeError) as exc:
         raise SystemExit(f"rlbasics: {exc}") from None
@@ -171,10 +202,6 @@ def cmd_bandit(args: argparse.Namespace) -> int:
         from baselines.bandits import figure_table, reproduce_figure
         from baselines.compare import atomic_write, check_writable
 
-    if args.runs < 1 or args.steps < 1:
-        raise SystemExit(
-            f"rlbasics: --runs and --steps must be >= 1, got {args.runs}, {args.steps}"
-        )
     try:
         out = check_writable(Path(args.out))
     except OSError as exc:
@@ -241,10 +268,6 @@ def cmd_figure(args: argparse.Namespace) -> int:
         from baselines import plots
         from baselines.compare import _jsonable, atomic_write, check_writable
         from baselines.geron import error_curves
-    if args.steps < 1 or args.sweeps < 1:
-        raise SystemExit(
-            f"rlbasics: --steps and --sweeps must be >= 1, got {args.steps}, {args.sweeps}"
-        )
     try:
         out = check_writable(Path(args.out))
         data = error_curves(
@@ -255,8 +278,13 @@ def cmd_figure(args: argparse.Namespace) -> int:
             dqn=not args.no_dqn,
             dqn_steps=args.dqn_steps,
         )
-    except (ValueError, TypeError, OSError) as exc:
+    except (ValueError, TypeError, OSError, RuntimeError) as exc:
         raise SystemExit(f"rlbasics: {exc}") from None
+    except ImportError as exc:  # DQN's curve needs SB3
+        raise SystemExit(
+            f"rlbasics figure: the DQN curve needs the baselines extra ({exc.name} is "
+            "missing): pip install -c constraints.txt -e '.[baselines]', or --no-dqn"
+        ) from None
     stem = f"figure-{args.figure}"
     atomic_write(out / f"{stem}.png", lambda p: plots.error_curves_figure(data, p))
     curves = [data.sweeps, *data.learners]
@@ -290,8 +318,8 @@ def cmd_lq(args: argparse.Namespace) -> int:
         from baselines.compare import atomic_write, check_writable
         from baselines.lq import run_variants
     if args.method == "ppo":
-        args.env_id, args.algo, args.hyperparams, args.eval_freq, args.tasks = (
-            "RLBasics/LinearQuadratic-v0", "ppo", None, None, None
+        args.env_id, args.algo, args.hyperparams, args.eval_freq, args.tasks, args.gamma = (
+            "RLBasics/LinearQuadratic-v0", "ppo", None, None, None, None
         )  # fmt: skip
         args.timesteps = args.iterations
         return cmd_compare(args)
@@ -427,7 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("solve", help="print V* and the optimal policy of an env")
     p.add_argument("env_id", help="e.g. RLBasics/GridWorld-v0")
     p.add_argument(
-        "--gamma", type=float, default=None, help="discount (default: the env's textbook gamma)"
+        "--gamma", type=_GAMMA, default=None, help="discount (default: the env's textbook gamma)"
     )
     p.add_argument(
         "--method",
@@ -458,11 +486,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--timesteps",
-        type=int,
+        type=_count("timesteps"),
         default=None,
         help="training budget (default: the shipped hyperparameters' n_timesteps)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=_SEED, default=0)
+    p.add_argument(
+        "--gamma",
+        type=_GAMMA,
+        default=None,
+        help="discount the learner trains with and is judged under (default: the env's "
+        "textbook gamma; needed for gymnasium's toy_text envs, e.g. FrozenLake-v1)",
+    )
     p.add_argument(
         "--out", default=None, help="directory for the model, result.json, report and PNG figures"
     )
@@ -474,13 +509,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--eval-freq",
-        type=int,
+        type=_count("eval_freq"),
         default=None,
         help="steps between exact evaluations (default: budget / 50)",
     )
     p.add_argument(
         "--tasks",
-        type=int,
+        type=_count("tasks"),
         default=None,
         help="bandit envs: independent tasks, a fresh agent on each (default 20)",
     )
@@ -490,9 +525,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bandit", help="draw Sutton & Barto's Figures 2.2-2.6 (10-armed testbed)")
     p.add_argument("--figure", required=True, choices=("2.2", "2.3", "2.4", "2.5", "2.6"))
-    p.add_argument("--runs", type=int, default=2000, help="independent tasks (book: 2000)")
-    p.add_argument("--steps", type=int, default=1000, help="pulls per task (book: 1000)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--runs", type=_count("runs"), default=2000, help="independent tasks (book: 2000)"
+    )
+    p.add_argument(
+        "--steps", type=_count("steps"), default=1000, help="pulls per task (book: 1000)"
+    )
+    p.add_argument("--seed", type=_SEED, default=0)
     p.add_argument("--out", default=".", help="directory for figure-N.png and figure-N.json")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_bandit)
@@ -503,11 +542,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("figure", choices=("18-9",))
     p.add_argument("--env", default="RLBasics/ThreeStateMDP-v0", help="any tabular RLBasics env")
-    p.add_argument("--sweeps", type=int, default=50, help="Q-value iteration sweeps (Géron: 50)")
-    p.add_argument("--steps", type=int, default=10_000, help="Q-learning steps (Géron: 10,000)")
-    p.add_argument("--dqn-steps", type=int, default=None, help="DQN budget (default: shipped)")
+    p.add_argument(
+        "--sweeps", type=_count("sweeps"), default=50, help="Q-value iteration sweeps (Géron: 50)"
+    )
+    p.add_argument(
+        "--steps", type=_count("steps"), default=10_000, help="Q-learning steps (Géron: 10,000)"
+    )
+    p.add_argument(
+        "--dqn-steps", type=_count("dqn_steps"), default=None, help="DQN budget (default: shipped)"
+    )
     p.add_argument("--no-dqn", action="store_true", help="leave DQN out (no SB3 needed)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=_SEED, default=0)
     p.add_argument("--out", default=".", help="directory for figure-18-9.png and .json")
     p.set_defaults(func=cmd_figure)
 
@@ -517,11 +562,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", required=True, choices=("reinforce", "es", "cma", "ppo"))
     p.add_argument(
         "--iterations",
-        type=int,
+        type=_count("iterations"),
         default=None,
         help="updates (ppo: environment steps); default: the method's own",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=_SEED, default=0)
     p.add_argument("--out", default=None, help="directory for the figure and the JSON curves")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (ppo)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -541,7 +586,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="ray: ray://HOST:10001 (Ray Client), HOST:6379 (on a cluster node) or auto; "
         "default: a Ray instance on this machine",
     )
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument(
+        "--workers", type=_count("workers"), default=None, help="local processes (default: cores)"
+    )
     p.add_argument("--out", default=None, help="the store (default: runs/<the file's name>)")
     p.add_argument("--dry-run", action="store_true", help="list the runs, run none")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -550,8 +597,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="IQM, bootstrap CIs and plots of a sweep's store")
     p.add_argument("store", help="a sweep's store, e.g. runs/my-sweep")
     p.add_argument("--out", default=None, help="where to write (default: STORE/report)")
-    p.add_argument("--reps", type=int, default=10_000, help="bootstrap resamples (default 10,000)")
-    p.add_argument("--seed", type=int, default=0, help="seeds the bootstrap")
+    p.add_argument(
+        "--reps", type=_count("reps"), default=10_000, help="bootstrap resamples (default 10,000)"
+    )
+    p.add_argument("--seed", type=_SEED, default=0, help="seeds the bootstrap")
     p.add_argument("--no-plots", action="store_true", help="tables only")
     p.add_argument("--json", action="store_true", help="print the summary table as JSON")
     p.set_defaults(func=cmd_report)

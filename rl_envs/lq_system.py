@@ -8,13 +8,13 @@ solvers need not import the envs.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.checks import check_real
 from rl_envs.model import check_finite
 
 __all__ = ["LQSystem"]
@@ -46,24 +46,18 @@ class LQSystem:
     max_action: float = 20.0
 
     def __post_init__(self) -> None:
-        for name in ("a", "b", "c", "sigma", "state_cost", "action_cost", "x0_mean", "x0_std"):
+        for name in ("a", "b", "c", "x0_mean"):
             object.__setattr__(self, name, check_finite(name, getattr(self, name)))
         for name in ("sigma", "state_cost", "x0_std"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
-        if self.action_cost <= 0:
-            raise ValueError(
-                f"action_cost must be > 0 (the optimal control is unbounded otherwise), "
-                f"got {self.action_cost}"
-            )
+            object.__setattr__(self, name, check_real(name, getattr(self, name), low=0.0))
+        try:
+            check_real("action_cost", self.action_cost, low=0.0, low_open=True)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (the optimal control is unbounded otherwise)") from None
+        object.__setattr__(self, "action_cost", float(self.action_cost))
         if self.b == 0:
             raise ValueError("b must be non-zero: with b = 0 the action has no effect")
-        try:
-            max_action = float(self.max_action)
-        except (TypeError, ValueError):
-            max_action = math.nan
-        if not (math.isfinite(max_action) and max_action > 0):
-            raise ValueError(f"max_action must be a finite number > 0, got {self.max_action!r}")
+        max_action = check_real("max_action", self.max_action, low=0.0, low_open=True)
         object.__setattr__(self, "max_action", max_action)
 
     def clip(self, u: ArrayLike) -> NDArray[np.float64]:

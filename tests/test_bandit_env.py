@@ -64,8 +64,8 @@ def test_random_walk_moves_every_arm_by_walk_std():
     [
         ({"k": 1}, "k must be an integer >= 2"),
         ({"k": 2.5}, "k must be an integer >= 2"),
-        ({"q_std": -1}, "q_std must be >= 0"),
-        ({"reward_std": -0.1}, "reward_std must be >= 0"),
+        ({"q_std": -1}, "q_std must be a finite number >= 0"),
+        ({"reward_std": -0.1}, "reward_std must be a finite number >= 0"),
         ({"walk_std": float("nan")}, "walk_std must be a finite number"),
         ({"steps": 0}, "steps must be a positive integer"),
     ],

@@ -125,16 +125,14 @@ def test_cli_draws_the_parameter_study(tmp_path, capsys):
     ("argv", "match"),
     [
         (["--figure", "2.7"], None),  # argparse: invalid choice
-        (["--figure", "2.2", "--runs", "0"], "--runs and --steps must be >= 1"),
+        (["--figure", "2.2", "--runs", "0"], "argument --runs: runs must be a positive integer"),
     ],
 )
 def test_cli_bad_input(argv, match, tmp_path, capsys):
     with pytest.raises(SystemExit) as info:
         main(["bandit", *argv, "--out", str(tmp_path)])
-    if match is None:
-        assert "invalid choice: '2.7'" in capsys.readouterr().err
-    else:
-        assert match in str(info.value)
+    assert info.value.code == 2  # argparse: a usage error
+    assert ("invalid choice: '2.7'" if match is None else match) in capsys.readouterr().err
 
 
 def test_unknown_figure_is_named():

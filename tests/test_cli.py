@@ -1,6 +1,7 @@
 """The ``rlbasics`` command line."""
 
 import json
+import re
 import subprocess
 import sys
 from importlib.metadata import entry_points
@@ -10,6 +11,9 @@ import numpy as np
 import pytest
 
 import rl_envs
+from baselines.bandits import reproduce_figure
+from baselines.compare import plan_run
+from baselines.lq import run_variants
 from rl_envs.cli import main
 from rl_envs.solvers import value_iteration
 
@@ -88,7 +92,6 @@ def test_masked_actions_are_null_in_json(capsys):
         (["solve", "RLBasics/Nope-v0"], "unknown env id"),
         (["solve", "CartPole-v1"], "no tabular model"),
         (["solve", "RLBasics/GridWorld-v0", "--gamma", "1"], "no policy reaches a terminal state"),
-        (["solve", "RLBasics/GridWorld-v0", "--gamma", "2"], r"gamma must be in \[0, 1\]"),
         (["solve", "RLBasics/GridWorld-v0", "-k", "nope=1"], "nope"),
         (["solve", "RLBasics/RobotRoom-v0", "-k", "p_intended=2"], "p_intended must be a finite"),
         (["solve", "RLBasics/CliffRoom-v0", "-k", "desc=['SX', '.G']"], "unknown character"),
@@ -107,3 +110,158 @@ def test_module_entry_point_runs():
         check=True,
     ).stdout
     assert "-8.000" in out  # V*(x0): eight moves of -1
+
+
+def error_line(capsys, argv):
+    """The one line the CLI prints for bad input (argparse: the last line of its usage
+    message, exit code 2; the commands: ``rlbasics: ...``, exit code 1), and the exit code."""
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    if isinstance(info.value.code, str):
+        assert "\n" not in info.value.code
+        return 1, info.value.code
+    lines = err.strip().splitlines()
+    assert lines[-1].startswith(f"rlbasics {argv[0]}: error: "), err
+    return info.value.code, lines[-1]
+
+
+@pytest.mark.parametrize(
+    ("argv", "code", "match"),
+    [
+        # issue 16: tracebacks before (numpy's "expected non-negative integer", gymnasium's
+        # NameNotFound), or a message that did not name the argument
+        (["bandit", "--figure", "2.2", "--seed", "-1"], 2, r"--seed: seed must be an integer "
+         r"in 0\.\.4294967295, got -1$"),
+        (["figure", "18-9", "--env", "RLBasics/Nope-v0", "--no-dqn"], 1,
+         r"^rlbasics: unknown env id 'RLBasics/Nope-v0'; known: RLBasics/GridWorld-v0"),
+        (["solve", "RLBasics/GridWorld-v0", "-k", "gamma=abc"], 1,
+         r"gamma must be a finite number in \[0, 1\], got 'abc'$"),
+        (["solve", "RLBasics/GridWorld-v0", "-k", "gamma=True"], 1,
+         r"gamma must be a finite number in \[0, 1\], got True$"),
+        (["solve", "RLBasics/GridWorld-v0", "--gamma", "2"], 2,
+         r"--gamma: gamma must be a finite number in \[0, 1\], got 2.0$"),
+        (["solve", "RLBasics/GridWorld-v0", "--gamma", "nan"], 2, "--gamma: gamma must be"),
+        (["compare", "RLBasics/GridWorld-v0", "--seed", "-1"], 2,
+         r"--seed: seed must be an integer in 0\.\.4294967295, got -1$"),
+        (["compare", "RLBasics/GridWorld-v0", "--seed", "4294967296"], 2, "--seed: seed must"),
+        (["compare", "RLBasics/GridWorld-v0", "--timesteps", "1e3"], 2,
+         "--timesteps: timesteps must be a positive integer, got '1e3'$"),
+        (["compare", "RLBasics/GridWorld-v0", "--eval-freq", "0"], 2,
+         "--eval-freq: eval_freq must be a positive integer, got 0$"),
+        (["compare", "RLBasics/KArmedBandit-v0", "--tasks", "0"], 2,
+         "--tasks: tasks must be a positive integer, got 0$"),
+        (["compare", "FrozenLake-v1", "--algo", "q-learning"], 1,
+         "FrozenLake-v1 has no textbook gamma: .* with --gamma G"),
+        (["compare", "RLBasics/KArmedBandit-v0", "--gamma", "0.5"], 1,
+         r"gamma is fixed for RLBasics/KArmedBandit-v0 \(γ = 0.0\)"),
+        (["compare", "RLBasics/GridWorld-v0", "--gamma", "-0.1"], 2, "--gamma: gamma must be"),
+        (["bandit", "--figure", "2.2", "--runs", "0"], 2,
+         "--runs: runs must be a positive integer, got 0$"),
+        (["bandit", "--figure", "2.2", "--steps", "ten"], 2,
+         "--steps: steps must be a positive integer, got 'ten'$"),
+        (["figure", "18-9", "--sweeps", "0"], 2, "--sweeps: sweeps must be a positive integer"),
+        (["figure", "18-9", "--steps", "-5"], 2, "--steps: steps must be a positive integer"),
+        (["figure", "18-9", "--dqn-steps", "0"], 2, "--dqn-steps: dqn_steps must be a positive"),
+        (["figure", "18-9", "--seed", "-1"], 2, "--seed: seed must be an integer in 0"),
+        (["lq", "--method", "es", "--seed", "-1"], 2, "--seed: seed must be an integer in 0"),
+        (["lq", "--method", "es", "--iterations", "2.5"], 2,
+         "--iterations: iterations must be a positive integer, got '2.5'$"),
+        (["sweep", "no-such.toml", "--workers", "0"], 2,
+         "--workers: workers must be a positive integer, got 0$"),
+        (["report", "no-such-store", "--reps", "0"], 2,
+         "--reps: reps must be a positive integer, got 0$"),
+        (["report", "no-such-store", "--seed", "-2"], 2, "--seed: seed must be an integer in 0"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_one_line_naming_the_argument(capsys, tmp_path, argv, code, match):
+    if argv[0] in ("bandit", "figure"):
+        argv = [*argv, "--out", str(tmp_path)]
+    got, line = error_line(capsys, argv)
+    assert got == code
+    assert re.search(match, line), line
+
+
+@pytest.mark.parametrize(
+    ("argv", "call"),
+    [
+        (["compare", "RLBasics/GridWorld-v0", "--timesteps", "0"],
+         lambda: plan_run("RLBasics/GridWorld-v0", algo="q-learning", timesteps=0)),
+        (["compare", "RLBasics/GridWorld-v0", "--eval-freq", "-3"],
+         lambda: plan_run("RLBasics/GridWorld-v0", algo="q-learning", eval_freq=-3)),
+        (["compare", "RLBasics/GridWorld-v0", "--gamma", "1.5"],
+         lambda: plan_run("RLBasics/GridWorld-v0", algo="q-learning", gamma=1.5)),
+        (["bandit", "--figure", "2.3", "--seed", "-1"],
+         lambda: reproduce_figure("2.3", runs=1, steps=1, seed=-1)),
+        (["lq", "--method", "cma", "--seed", "4294967296"],
+         lambda: run_variants("cma", iterations=1, seed=2**32)),
+    ],
+)  # fmt: skip
+def test_the_cli_and_the_python_api_refuse_alike(capsys, argv, call):
+    """One checker: the CLI's message is the library's (and so a sweep file's) word for word."""
+    _, line = error_line(capsys, argv)
+    with pytest.raises(ValueError) as info:
+        call()
+    assert line.endswith(f": {info.value}")
+
+
+def test_hyperparams_that_are_a_directory_or_missing_say_so(capsys, tmp_path):
+    argv = ["compare", "RLBasics/GridWorld-v0", "--algo", "q-learning", "--hyperparams"]
+    _, line = error_line(capsys, [*argv, str(tmp_path)])
+    assert line == (
+        f"rlbasics: hyperparameter file {str(tmp_path)!r} is a directory; give a YAML file in "
+        f"it, e.g. {str(tmp_path / 'q-learning.yml')!r}"
+    )
+    _, line = error_line(capsys, [*argv, f"{tmp_path}/nope/"])
+    assert line.startswith(f"rlbasics: hyperparameter directory {str(tmp_path / 'nope')!r} does "
+                           "not exist")  # fmt: skip
+    _, line = error_line(capsys, [*argv, str(tmp_path / "nope" / "q.yml")])
+    assert line == (
+        f"rlbasics: hyperparameter file {str(tmp_path / 'nope' / 'q.yml')!r} does not exist "
+        f"(the directory {str(tmp_path / 'nope')!r} does not exist)"
+    )
+
+
+def test_a_dqn_hyperparameter_of_the_wrong_type_is_refused_before_training(
+    capsys, tmp_path, monkeypatch
+):
+    """Before: SB3's AssertionError from deep inside its constructor (a traceback)."""
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("make_agent must not be reached")
+
+    monkeypatch.setattr("baselines.sb3.make_agent", no_training)
+    conf = tmp_path / "dqn.yml"
+    conf.write_text("RLBasics/GridWorld-v0:\n  learning_rate: abc\n")
+    _, line = error_line(capsys, ["compare", "RLBasics/GridWorld-v0", "--hyperparams", str(conf)])
+    assert line.startswith("rlbasics: learning_rate must be a finite number > 0, 'lin_X'")
+    assert line.endswith("got 'abc'")
+
+
+def test_compare_takes_a_gamma_for_frozen_lake(capsys):
+    """FrozenLake has an exact model (its P table) but no textbook discount: --gamma gives
+    it one, and the judge solves that model under it."""
+    from rl_envs.model import TabularModel
+
+    data = json.loads(
+        run(capsys, "compare", "FrozenLake-v1", "--algo", "q-learning", "--timesteps", "500",
+            "--gamma", "0.99", "--no-progress", "--json")
+    )  # fmt: skip
+    m = TabularModel.from_toy_text(gym.make("FrozenLake-v1"))
+    v_star = value_iteration(m, gamma=0.99).V
+    assert data["gamma"] == 0.99 and data["env_id"] == "FrozenLake-v1"
+    assert data["return_optimal"] == pytest.approx(v_star[0], abs=1e-9)
+    assert data["return_optimal"] == pytest.approx(0.5420, abs=5e-5)  # the known V*(0)
+
+
+def test_no_traceback_from_the_console_script():
+    out = subprocess.run(
+        [sys.executable, "-m", "rl_envs.cli", "bandit", "--figure", "2.2", "--seed", "-1"],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert out.stderr.strip().splitlines()[-1] == (
+        "rlbasics bandit: error: argument --seed: seed must be an integer in 0..4294967295, got -1"
+    )

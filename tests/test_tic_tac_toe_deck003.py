@@ -226,11 +226,11 @@ def test_an_illegal_board_is_named(board, match):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"opponent": "perfect"}, r"opponent must be one of \('random', 'epsilon-best'\)"),
+        ({"opponent": "perfect"}, r"opponent must be one of \['random', 'epsilon-best'\]"),
         ({"opponent": "epsilon-best", "epsilon": 1.5}, r"epsilon must be a finite number in \["),
         ({"epsilon": 0.2}, "epsilon applies only to opponent='epsilon-best'"),
         ({"reward_win": float("nan")}, "reward_win must be a finite number"),
-        ({"gamma": 1.5}, r"gamma must be in \[0, 1\]"),
+        ({"gamma": 1.5}, r"gamma must be a finite number in \[0, 1\]"),
     ],
 )
 def test_bad_arguments_are_named(kwargs, match):

@@ -10,14 +10,12 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from rl_envs.envs.base import check_action, check_render_mode, check_reward
+from rl_envs.checks import check_int, check_real
+from rl_envs.envs.base import check_action, check_options, check_render_mode, check_reward
 
 
 def _check_std(name: str, value: float) -> float:
-    value = check_reward(name, value)
-    if value < 0:
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
+    return check_real(name, value, low=0.0)
 
 
 class KArmedBanditEnv(gym.Env[int, int]):
@@ -85,27 +83,26 @@ class KArmedBanditEnv(gym.Env[int, int]):
         q_star: Sequence[float] | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if int(k) != k or k < 2:
-            raise ValueError(f"k must be an integer >= 2, got {k!r}")
-        if int(steps) != steps or steps < 1:
-            raise ValueError(f"steps must be a positive integer, got {steps!r}")
+        self.k = check_int("k", k, low=2)
+        steps = check_int("steps", steps, low=1)
         check_render_mode(render_mode, self.metadata)
-        self.k = int(k)
         self.q_mean = check_reward("q_mean", q_mean)
         self.q_std = _check_std("q_std", q_std)
         self.reward_std = _check_std("reward_std", reward_std)
         self.walk_std = _check_std("walk_std", walk_std)
-        self.steps = int(steps)
+        self.steps = steps
         self.render_mode = render_mode
         self.observation_space = spaces.Discrete(1)
         self.action_space = spaces.Discrete(self.k)
         self._fixed: NDArray[np.float64] | None = None
         if q_star is not None:
-            fixed = np.array(q_star, dtype=np.float64)
-            if fixed.shape != (self.k,) or not np.isfinite(fixed).all():
-                raise ValueError(
-                    f"q_star must be {self.k} finite numbers (one per arm), got {q_star!r}"
-                )
+            want = f"q_star must be {self.k} finite numbers (one per arm), got {q_star!r}"
+            try:  # each a number: check_real refuses strings and booleans
+                fixed = np.array([check_real("q_star", v) for v in q_star], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(want) from None
+            if fixed.shape != (self.k,):
+                raise ValueError(want)
             fixed.flags.writeable = False
             self._fixed = fixed
         self._q = np.full(self.k, self.q_mean) if self._fixed is None else self._fixed.copy()
@@ -124,6 +121,7 @@ class KArmedBanditEnv(gym.Env[int, int]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
+        check_options(options, ())  # a bandit's task is drawn, not chosen: no options
         super().reset(seed=seed)
         if self._fixed is None:
             self._q = self.q_mean + self.q_std * self.np_random.standard_normal(self.k)

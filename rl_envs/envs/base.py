@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import bisect
 import operator
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -13,7 +14,7 @@ from gymnasium import spaces
 from gymnasium.error import InvalidAction
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_real
+from rl_envs.checks import check_gamma, check_int, check_real
 from rl_envs.envs.grid import GridLayout
 from rl_envs.model import TabularModel, check_finite
 
@@ -43,7 +44,7 @@ class TabularEnv(gym.Env[int, int]):
     An available-action mask is advice: an action outside it does what the model says.
     ``reset(options={"state": s})`` starts in the non-terminal state ``s`` instead of
     sampling ``model.initial`` (the exploring starts of Monte Carlo ES; ``info["prob"]``
-    is then 1).
+    is then 1). ``options`` must be None or a dict whose keys are in :attr:`reset_options`.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
@@ -53,6 +54,8 @@ class TabularEnv(gym.Env[int, int]):
     action_symbols: ClassVar[str] = ""
     #: Colours of cell characters in ``rgb_array`` frames.
     colors: ClassVar[dict[str, tuple[int, int, int]]] = {}
+    #: The keys ``reset(options=...)`` takes (any other key is refused, not ignored).
+    reset_options: ClassVar[tuple[str, ...]] = ("state",)
 
     def __init__(
         self,
@@ -63,8 +66,7 @@ class TabularEnv(gym.Env[int, int]):
         render_mode: str | None = None,
     ) -> None:
         check_render_mode(render_mode, self.metadata)
-        if not 0.0 <= gamma <= 1.0:
-            raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+        gamma = check_gamma(gamma)
         if layout is not None and layout.n_states != model.n_states:
             raise ValueError(f"layout has {layout.n_states} cells for {model.n_states} states")
         self.model = model
@@ -108,7 +110,8 @@ class TabularEnv(gym.Env[int, int]):
 
     def start_state(self, options: dict[str, Any] | None) -> int | None:
         """The state ``reset(options=...)`` asks for (validated), or None to sample one."""
-        start = None if options is None else options.get("state")
+        options = check_options(options, self.reset_options)
+        start = options.get("state")
         return None if start is None else check_state(start, self.model)
 
     def _info(self, prob: float) -> dict[str, Any]:
@@ -248,11 +251,25 @@ def check_action(action: Any, n: int) -> int:
     return a
 
 
+def check_options(options: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
+    """``reset``'s ``options``: None (as ``{}``) or a dict whose keys are all in ``allowed``;
+    anything else is a ValueError naming the allowed keys."""
+    if options is None:
+        return {}
+    takes = f"the key(s) {', '.join(repr(k) for k in allowed)}" if allowed else "no keys"
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be None or a dict with {takes}, got {options!r}")
+    unknown = [k for k in options if k not in allowed]
+    if unknown:
+        raise ValueError(f"options has unknown key(s) {unknown}; it takes {takes}")
+    return dict(options)
+
+
 def check_state(state: Any, model: TabularModel) -> int:
     """``state`` as a non-terminal state index of ``model``, or a ValueError naming it."""
     try:
-        s = operator.index(state)
-    except TypeError:
+        s = check_int("options['state']", state)
+    except ValueError:  # a float, a string, a bool: not a state index
         raise ValueError(f"options['state'] must be an integer state, got {state!r}") from None
     if not 0 <= s < model.n_states or model.terminal[s]:
         live = model.n_states - int(model.terminal.sum())

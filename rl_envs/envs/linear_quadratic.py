@@ -10,7 +10,8 @@ from gymnasium import spaces
 from gymnasium.error import InvalidAction
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.envs.base import check_render_mode
+from rl_envs.checks import check_int
+from rl_envs.envs.base import check_options, check_render_mode
 from rl_envs.lq_system import LQSystem
 
 __all__ = ["LQSystem", "LinearQuadraticEnv"]  # LQSystem re-exported: it lives in rl_envs.lq_system
@@ -98,9 +99,7 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ) -> None:
         check_render_mode(render_mode, self.metadata)
         self.system = LQSystem(a, b, c, sigma, state_cost, action_cost, x0_mean, x0_std, max_action)
-        if isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1:
-            raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
-        self.horizon = int(horizon)
+        self.horizon = check_int("horizon", horizon, low=1)
         self.max_action = self.system.max_action
         self.render_mode = render_mode
         self.action_space = spaces.Box(-self.max_action, self.max_action, (1,), np.float32)
@@ -127,6 +126,7 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        check_options(options, ())  # x0 is drawn from N(x0_mean, x0_std²): no options
         super().reset(seed=seed)
         self._x = float(self.system.initial_state(self.np_random))
         self._t = 0

@@ -16,7 +16,8 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.envs.base import TabularEnv, check_range, check_reward
+from rl_envs.checks import check_choice
+from rl_envs.envs.base import TabularEnv, check_options, check_range, check_reward
 from rl_envs.model import TabularModel
 
 EMPTY, CROSS, NOUGHT = 0, 1, 2
@@ -246,7 +247,7 @@ class TicTacToeEnv(TabularEnv):
 
     ## Starting State
     The empty board, or ``reset(options={"board": b})`` for any reachable position ``b``
-    with X to move (``options={"state": s}`` for a state index).
+    with X to move (``options={"state": s}`` for a state index; not both).
 
     ## Episode End
     Terminates when a player completes a line, the board is full, or X forfeits: at most 5
@@ -272,6 +273,7 @@ class TicTacToeEnv(TabularEnv):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 2}
     source = "Sutton & Barto, section 1.5 (deck 003)"
     action_symbols = "012345678"
+    reset_options = ("board", "state")
 
     def __init__(
         self,
@@ -286,7 +288,7 @@ class TicTacToeEnv(TabularEnv):
     ) -> None:
         # numbers validated here so that the cached builder only sees hashable clean values
         model = tic_tac_toe_model(
-            opponent=opponent,
+            opponent=check_choice("opponent", opponent, OPPONENTS),
             epsilon=None if epsilon is None else check_range("epsilon", epsilon, 0.0, 1.0),
             reward_win=check_reward("reward_win", reward_win),
             reward_draw=check_reward("reward_draw", reward_draw),
@@ -334,8 +336,15 @@ class TicTacToeEnv(TabularEnv):
 
     # ------------------------------------------------------------------ gymnasium API
     def start_state(self, options: dict[str, Any] | None) -> int | None:
-        """``options={"board": b}`` starts from a board, ``{"state": s}`` from a state."""
-        if options is not None and "board" in options:
+        """``options={"board": b}`` starts from a board, ``{"state": s}`` from a state (not
+        both: one start, given once)."""
+        options = check_options(options, self.reset_options)
+        if "board" in options and "state" in options:
+            raise ValueError(
+                "options takes 'board' or 'state', not both (they name the same start); got "
+                f"board={options['board']!r} and state={options['state']!r}"
+            )
+        if "board" in options:
             s = self.state_of(options["board"])
             if self.model.terminal[s]:
                 raise ValueError(

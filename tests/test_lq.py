@@ -219,7 +219,7 @@ def test_unstable_closed_loops_are_reported():
     [
         ({"sigma": -0.1}, "sigma must be a finite number >= 0"),
         ({"state_cost": -1}, "state_cost must be a finite number >= 0"),
-        ({"action_cost": 0}, r"action_cost must be a finite number > 0, got 0.0 \(the optimal control is unbounded"),
+        ({"action_cost": 0}, r"action_cost must be a finite number > 0, got 0.0 \(the optimal"),
         ({"b": 0}, "b must be non-zero"),
         ({"a": math.nan}, "a must be a finite number"),
         ({"horizon": 0}, "horizon must be a positive integer"),

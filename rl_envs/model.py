@@ -35,10 +35,12 @@ class ReadOnlyArray(np.ndarray):
     Its memory is an immutable ``bytes`` object, so neither item assignment, in-place
     arithmetic, ``out=`` nor ``setflags(write=True)`` (on the array or on any of its
     ``base`` arrays) can write it; and its attributes (``shape``, ``dtype``, ...) cannot
-    be reassigned. Views of it (slices, ``reshape``, ``.T``) are read-only arrays too;
-    everything that computes new numbers (arithmetic, reductions, ``@``, fancy indexing,
-    :meth:`copy`) returns an ordinary, writable :class:`numpy.ndarray`. Make one with
-    :func:`readonly`.
+    be reassigned. Views of it (slices, ``reshape``, ``.T``) are read-only arrays too.
+    Arithmetic, reductions and ``@`` return ordinary :class:`numpy.ndarray` results, and so
+    do :meth:`copy` and pickling; a fancy-indexed copy (``arr[[0, 2]]``) is new, writable
+    memory that behaves as an ordinary array. ``np.asarray(arr)`` is a plain read-only view
+    (as locked as ``arr``'s memory, and free of this class's Python-level overhead in a hot
+    loop). Make one with :func:`readonly`.
     """
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -52,13 +54,6 @@ class ReadOnlyArray(np.ndarray):
     def __array_wrap__(self, arr: Any, context: Any = None, return_scalar: bool = False) -> Any:
         arr = arr.view(np.ndarray)
         return arr[()] if return_scalar else arr
-
-    def __getitem__(self, key: Any) -> Any:
-        out = super().__getitem__(key)
-        # a fancy-indexed copy is new, writable memory: an ordinary array
-        return (
-            out.view(np.ndarray) if isinstance(out, ReadOnlyArray) and out.flags.writeable else out
-        )
 
     def copy(self, order: Literal["C", "F", "A", "K"] = "C") -> NDArray:  # type: ignore[override]
         return np.array(self, order=order, copy=True)
@@ -383,15 +378,21 @@ class TabularModel:
         terminal: ``(S,)`` bool; entering a terminal state ends the episode. A terminal state
             must be absorbing with zero reward (``P[s, a, s] == 1``, ``R[s, a, s] == 0``), so
             its value is 0 and ``P`` stays stochastic.
-        initial: ``(S,)`` start-state distribution.
+        initial: ``(S,)`` start-state distribution, zero on terminal states (an episode
+            cannot start where it has already ended).
         action_mask: ``(S, A)`` bool; ``action_mask[s, a]`` is true when ``a`` belongs to the
             action set A(s). Solvers maximise only over available actions. ``P[s, a]`` must
             still be a distribution for unavailable actions: it is what an environment does
             when an agent that ignores the mask takes that action. Defaults to all true.
         state_names, action_names: optional labels used by renderers and the CLI.
 
-    All arrays are copied and made read-only on construction; the model is validated and
-    every error names the offending state and action. Solvers and environments never index
+    The model cannot be changed: every array is copied into immutable memory on
+    construction (a :class:`ReadOnlyArray`; a sparse ``P`` and ``R`` are
+    :class:`ReadOnlyCSR`), and arrays that already are read-only model arrays (another
+    model's, or those :meth:`from_transitions` builds) are shared instead of copied, so no
+    model holds two copies of anything. The model is validated and every error names the
+    offending state and action; ``initial`` may put probability only on non-terminal
+    states. Solvers and environments never index
     ``P`` themselves: they go through :meth:`expect_next`, :meth:`policy_chain` and
     :meth:`transitions`, which is why a sparse model works wherever a dense one does.
 

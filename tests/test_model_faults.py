@@ -152,7 +152,11 @@ def test_reading_a_model_still_works_and_results_are_ordinary_arrays(m):
         np.testing.assert_array_equal((m.P @ V).reshape(q.shape), q)
     else:
         assert type(copy) is np.ndarray and copy.flags.writeable
-        assert type(m.P[[0, 1]]) is np.ndarray and type(m.P * 2) is np.ndarray
+        assert m.P[[0, 1]].flags.writeable and type(m.P * 2) is np.ndarray
+        view = np.asarray(m.P)
+        assert type(view) is np.ndarray and not view.flags.writeable
+        with pytest.raises(ValueError, match="cannot set WRITEABLE flag"):
+            view.setflags(write=True)
         assert type(m.P.sum(axis=2)) is np.ndarray
     copy *= 2  # the copy is the user's own
     pi = np.full((m.n_states, m.n_actions), 1 / m.n_actions)

@@ -487,7 +487,7 @@ def _check_judgeable(env: gym.Env, env_id: str, gamma: float | None) -> None:
         raise TypeError(
             f"{type(base).__name__} has no exact tabular model (env.unwrapped.model); compare "
             "needs an RLBasics env (rlbasics envs) or a gymnasium toy_text env "
-            "(FrozenLake-v1, CliffWalking-v1, Taxi-v3)"
+            "(FrozenLake, CliffWalking, Taxi)"
         )
     if gamma is None:
         raise ValueError(

@@ -18,8 +18,9 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.tabular import q_learning
-from baselines.truth import Learned, TabularTruth
-from rl_envs.checks import check_choice, check_int, check_seed
+from baselines.truth import Learned, TabularTruth, is_toy_text
+from rl_envs.checks import check_choice, check_gamma, check_int, check_seed
+from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import action_values
 
 
@@ -55,6 +56,7 @@ def error_curves(
     dqn: bool = True,
     dqn_steps: int | None = None,
     points: int = 100,
+    gamma: float | None = None,
 ) -> ErrorCurves:
     """The three curves on ``env_id``.
 
@@ -62,6 +64,8 @@ def error_curves(
     0.05 decaying with decay 0.005 (here per visit of the pair; Géron decays per step), for
     ``steps`` steps. DQN trains through :func:`~baselines.compare.compare` for ``dqn_steps``
     (default: the shipped budget) and its curve is that run's exact ``q_error_max``.
+    ``gamma``: the discount (default: the env's textbook one; required for a gymnasium
+    toy_text env such as ``FrozenLake-v1``, whose exact model is read off its ``P`` table).
     """
     from baselines.compare import plan_run, resolve_env_id
 
@@ -69,10 +73,20 @@ def error_curves(
     sweeps, steps = check_int("sweeps", sweeps, low=1), check_int("steps", steps, low=1)
     seed, points = check_seed("seed", seed), check_int("points", points, low=1)
     dqn = check_choice("dqn", dqn, (True, False))
+    gamma = None if gamma is None else check_gamma(gamma)
     env = gym.make(env_id)
-    truth = TabularTruth.from_env(env)
+    if not (isinstance(env.unwrapped, TabularEnv) or is_toy_text(env)):
+        env.close()
+        raise ValueError(
+            f"figure 18-9 needs a tabular env (an RLBasics one, or a gymnasium toy_text env "
+            f"such as FrozenLake-v1 with a gamma); {env_id} is a {type(env.unwrapped).__name__}"
+        )
+    if is_toy_text(env) and gamma is None:
+        env.close()
+        raise ValueError(f"{env_id} has no textbook gamma: give one (--gamma G, gamma=G)")
+    truth = TabularTruth.from_env(env, gamma=gamma)
     if dqn:  # DQN's settings too, before anything runs
-        plan_run(env_id, algo="dqn", timesteps=dqn_steps)
+        plan_run(env_id, algo="dqn", timesteps=dqn_steps, gamma=gamma)
     Q_star = truth.solution.Q
     Q = np.where(np.isfinite(Q_star), 0.0, -np.inf)  # Géron's Q_0
     sweep_err = [_q_error(truth, Q)]
@@ -102,7 +116,7 @@ def error_curves(
     if dqn:
         from baselines.compare import compare
 
-        result = compare(env_id, algo="dqn", timesteps=dqn_steps, seed=seed)
+        result = compare(env_id, algo="dqn", timesteps=dqn_steps, seed=seed, gamma=gamma)
         learners.append(
             Curve(
                 "DQN (SB3, shipped hyperparameters)",

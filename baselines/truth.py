@@ -200,8 +200,8 @@ class TabularTruth:
         if not isinstance(base, TabularEnv):
             raise TypeError(
                 f"{type(base).__name__} has no exact tabular model (env.unwrapped.model); "
-                "compare needs an RLBasics tabular env, a gymnasium toy_text env or a "
-                "system with its own truth"
+                "an exact truth needs an RLBasics tabular env, a gymnasium toy_text env "
+                "(FrozenLake, CliffWalking, Taxi) or a system with its own truth"
             )
         horizon = getattr(spec, "max_episode_steps", None) or 1000
         gamma = base.gamma if gamma is None else check_gamma(gamma)

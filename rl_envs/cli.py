@@ -20,6 +20,7 @@ import numpy as np
 import rl_envs
 from rl_envs.checks import check_gamma, check_int, check_seed
 from rl_envs.envs.base import TabularEnv
+from rl_envs.model import TabularModel
 from rl_envs.solvers import policy_iteration, value_iteration
 from rl_envs.text import format_grid, policy_symbols, symbol_grid
 
@@ -63,15 +64,32 @@ def _parse_kwarg(text: str) -> tuple[str, Any]:
         return key, value  # a bare word stays a string
 
 
-def _make(env_id: str, kwargs: dict[str, Any]) -> TabularEnv:
+def _make(env_id: str, kwargs: dict[str, Any], gamma: float | None = None) -> TabularEnv:
+    """The env to solve: an RLBasics tabular env, or a gymnasium toy_text env (FrozenLake,
+    CliffWalking, Taxi) as the exact model of its ``P`` table under ``gamma`` (required:
+    it has no textbook discount)."""
+    mode = kwargs.get("render_mode")
+    if mode is not None and not isinstance(mode, str):  # gymnasium's make calls .endswith
+        raise SystemExit(f"rlbasics: {env_id}: render_mode must be a string or None, got {mode!r}")
     try:
         env = gym.make(env_id, **kwargs).unwrapped
     except gym.error.Error as exc:  # unknown id or version
         raise SystemExit(
             f"rlbasics: unknown env id {env_id!r} ({exc}); known: {', '.join(rl_envs.ENV_IDS)}"
         ) from None
+    except ImportError as exc:  # "module:Id": the module is not there
+        raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
     except (TypeError, ValueError) as exc:  # an unknown or bad keyword argument
         raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
+    if not isinstance(env, TabularEnv) and isinstance(getattr(env, "P", None), dict):
+        if gamma is None:
+            raise SystemExit(
+                f"rlbasics: {env_id} has no textbook gamma: give the discount with --gamma G"
+            )
+        try:
+            return TabularEnv(TabularModel.from_toy_text(env), None, gamma=gamma)
+        except (TypeError, ValueError) as exc:
+            raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
     if not isinstance(env, TabularEnv):
         raise SystemExit(f"rlbasics: {env_id} has no tabular model to solve")
     return env
@@ -93,7 +111,7 @@ def cmd_envs(args: argparse.Namespace) -> int:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    env = _make(args.env_id, dict(args.kwarg))
+    env = _make(args.env_id, dict(args.kwarg), args.gamma)
     gamma = env.gamma if args.gamma is None else args.gamma
     solver = value_iteration if args.method == "vi" else policy_iteration
     start = time.perf_counter()
@@ -277,6 +295,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
             seed=args.seed,
             dqn=not args.no_dqn,
             dqn_steps=args.dqn_steps,
+            gamma=args.gamma,
         )
     except (ValueError, TypeError, OSError, RuntimeError) as exc:
         raise SystemExit(f"rlbasics: {exc}") from None
@@ -455,7 +474,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("solve", help="print V* and the optimal policy of an env")
     p.add_argument("env_id", help="e.g. RLBasics/GridWorld-v0")
     p.add_argument(
-        "--gamma", type=_GAMMA, default=None, help="discount (default: the env's textbook gamma)"
+        "--gamma",
+        type=_GAMMA,
+        default=None,
+        help="discount (default: the env's textbook gamma; needed for gymnasium's toy_text "
+        "envs, e.g. FrozenLake-v1)",
     )
     p.add_argument(
         "--method",
@@ -553,6 +576,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-dqn", action="store_true", help="leave DQN out (no SB3 needed)")
     p.add_argument("--seed", type=_SEED, default=0)
+    p.add_argument(
+        "--gamma",
+        type=_GAMMA,
+        default=None,
+        help="discount (default: the env's textbook gamma; needed for toy_text envs)",
+    )
     p.add_argument("--out", default=".", help="directory for figure-18-9.png and .json")
     p.set_defaults(func=cmd_figure)
 

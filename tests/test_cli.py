@@ -173,6 +173,20 @@ def error_line(capsys, argv):
         (["report", "no-such-store", "--reps", "0"], 2,
          "--reps: reps must be a positive integer, got 0$"),
         (["report", "no-such-store", "--seed", "-2"], 2, "--seed: seed must be an integer in 0"),
+        # found probing the README's commands (tracebacks before: AttributeError from
+        # gymnasium's make, ModuleNotFoundError)
+        (["solve", "RLBasics/GridWorld-v0", "-k", "render_mode=1"], 1,
+         "render_mode must be a string or None, got 1$"),
+        (["solve", "nomodule:RLBasics/GridWorld-v0"], 1, "No module named 'nomodule'"),
+        (["compare", "nomodule:RLBasics/GridWorld-v0"], 1, "cannot import 'nomodule'"),
+        # a toy_text env has an exact model but no textbook gamma (before: "no tabular model
+        # to solve"; figure: "compare needs an RLBasics tabular env")
+        (["solve", "FrozenLake-v1"], 1, "FrozenLake-v1 has no textbook gamma: give the discount "
+         "with --gamma G$"),
+        (["figure", "18-9", "--env", "FrozenLake-v1", "--no-dqn"], 1,
+         r"FrozenLake-v1 has no textbook gamma: give one \(--gamma G"),
+        (["figure", "18-9", "--env", "RLBasics/KArmedBandit-v0", "--no-dqn"], 1,
+         "figure 18-9 needs a tabular env .*; RLBasics/KArmedBandit-v0 is a KArmedBanditEnv$"),
     ],
 )  # fmt: skip
 def test_bad_input_is_one_line_naming_the_argument(capsys, tmp_path, argv, code, match):
@@ -265,3 +279,13 @@ def test_no_traceback_from_the_console_script():
     assert out.stderr.strip().splitlines()[-1] == (
         "rlbasics bandit: error: argument --seed: seed must be an integer in 0..4294967295, got -1"
     )
+
+
+def test_solve_takes_a_gamma_for_frozen_lake(capsys):
+    from rl_envs.model import TabularModel
+
+    data = json.loads(run(capsys, "solve", "FrozenLake-v1", "--gamma", "0.99", "--json"))
+    m = TabularModel.from_toy_text(gym.make("FrozenLake-v1"))
+    np.testing.assert_allclose(data["V"], value_iteration(m, gamma=0.99).V)
+    assert data["gamma"] == 0.99 and data["V_grid"] is None
+    assert data["return"] == pytest.approx(0.5420, abs=5e-5)

@@ -309,3 +309,34 @@ def test_figure_refuses_an_unknown_env_by_name():
 
     with pytest.raises(ValueError, match="unknown env id 'RLBasics/Nope-v0'; known: RLBasics/"):
         error_curves("RLBasics/Nope-v0", dqn=False)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        # before: 2.7 read as state 2, -1 as the forfeit state, 99999 an IndexError
+        (lambda env: env.board(2.7), r"state must be an integer in 0\.\.3381, got 2\.7"),
+        (lambda env: env.board(-1), r"state must be an integer in 0\.\.3381, got -1"),
+        (lambda env: env.board(99999), r"state must be an integer in 0\.\.3381, got 99999"),
+        # before: 0.5 and '0' read as state 0
+        (lambda env: env.afterstate(0.5, 0), r"non-final state in 0\.\.2422 .* got \(0\.5, 0\)"),
+        (lambda env: env.afterstate("0", 0), r"got \('0', 0\)"),
+        # before: True read as X
+        (lambda env: env.state_of([True] + [False] * 8), "board must be 9 cells of 0"),
+    ],
+)
+def test_tic_tac_toe_positions_are_checked(call, match):
+    env = gym.make("RLBasics/TicTacToe-v0").unwrapped
+    with pytest.raises(ValueError, match=match):
+        call(env)
+
+
+def test_an_lq_action_is_a_number_not_a_bool():
+    """Before: ``[True]`` was the control u = 1."""
+    from gymnasium.error import InvalidAction
+
+    env = gym.make("RLBasics/LinearQuadratic-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(InvalidAction, match=r"action must be a number or shape \(1,\) array"):
+        env.step(np.array([True]))
+    env.step(np.array([1], dtype=np.int64))  # an integer control is a number

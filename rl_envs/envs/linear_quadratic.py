@@ -137,7 +137,10 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self, action: ArrayLike
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         try:
-            u = np.asarray(action, dtype=np.float64)
+            u = np.asarray(action)
+            if u.dtype.kind not in "iuf":  # a string, a bool, an object: not a control
+                raise TypeError
+            u = u.astype(np.float64)
         except (TypeError, ValueError):
             raise InvalidAction(
                 f"action must be a number or shape (1,) array, got {action!r}"

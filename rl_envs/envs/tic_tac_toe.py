@@ -10,13 +10,12 @@ of every position, and the exact model.
 from __future__ import annotations
 
 import functools
-import operator
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_choice
+from rl_envs.checks import check_choice, check_int
 from rl_envs.envs.base import TabularEnv, check_options, check_range, check_reward
 from rl_envs.model import TabularModel
 
@@ -301,7 +300,7 @@ class TicTacToeEnv(TabularEnv):
     def board(self, state: int | None = None) -> NDArray[np.int64]:
         """The ``(3, 3)`` board of ``state`` (default: the current one); 0 empty, 1 X, 2 O.
         The forfeit state has no board of its own: all −1."""
-        s = self.s if state is None else int(state)
+        s = self.s if state is None else check_int("state", state, low=0, high=self._codes.size - 1)
         code = self._codes[s]
         if code < 0:
             return np.full((3, 3), -1, np.int64)
@@ -310,7 +309,7 @@ class TicTacToeEnv(TabularEnv):
     def state_of(self, board: ArrayLike) -> int:
         """The state index of a ``(3, 3)`` or ``(9,)`` board of 0/1/2 that play can reach."""
         b = np.asarray(board)
-        if b.size != 9 or not np.isin(b, (EMPTY, CROSS, NOUGHT)).all():
+        if b.size != 9 or b.dtype == np.bool_ or not np.isin(b, (EMPTY, CROSS, NOUGHT)).all():
             raise ValueError(f"board must be 9 cells of 0 (empty), 1 (X) or 2 (O), got {board!r}")
         code = int(b.ravel().astype(np.int64) @ POW3)
         s = int(self._state_of[code])
@@ -323,11 +322,14 @@ class TicTacToeEnv(TabularEnv):
     def afterstate(self, state: int, action: int) -> int:
         """The board code (0..3^9−1) of the position right after X plays ``action`` in
         ``state``, before the opponent replies: the states of the deck's value table."""
-        s, a = int(state), operator.index(action)
+        try:
+            s, a = check_int("state", state), check_int("action", action)
+        except ValueError:
+            s, a = -1, -1
         if not (0 <= s < self._n_live) or not (0 <= a < 9):
             raise ValueError(
                 f"afterstate needs a non-final state in 0..{self._n_live - 1} and an action "
-                f"in 0..8, got ({state}, {action})"
+                f"in 0..8, got ({state!r}, {action!r})"
             )
         code = int(self._codes[s])
         if game()["boards"][code, a] != EMPTY:

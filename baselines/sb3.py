@@ -81,9 +81,12 @@ class _Wrap:
 
 
 def _linear(initial: float) -> Callable[[float], float]:
-    # rl-zoo3's "lin_X": X at the start, decaying linearly to 0 (progress_remaining 1 -> 0)
+    # rl-zoo3's "lin_X": X at the start, decaying linearly to 0 (progress_remaining 1 -> 0),
+    # and 0 after the end, as SB3's own linear schedules: a budget smaller than one rollout
+    # (PPO collects n_steps x n_envs steps whatever the budget) makes progress_remaining
+    # negative, and a negative step size climbs the loss until the policy is NaN
     def schedule(progress_remaining: float) -> float:
-        return progress_remaining * initial
+        return max(progress_remaining, 0.0) * initial
 
     return schedule
 

@@ -340,3 +340,24 @@ def test_an_lq_action_is_a_number_not_a_bool():
     with pytest.raises(InvalidAction, match=r"action must be a number or shape \(1,\) array"):
         env.step(np.array([True]))
     env.step(np.array([1], dtype=np.int64))  # an integer control is a number
+
+
+def test_a_linear_schedule_stops_at_zero():
+    """rl-zoo3's lin_X past the budget (a budget smaller than one PPO rollout): before, a
+    negative step size, which drove PPO's policy to NaN on the LQ system."""
+    from baselines.sb3 import _linear
+
+    schedule = _linear(0.03)
+    assert schedule(1.0) == 0.03 and schedule(0.5) == 0.015
+    assert schedule(0.0) == 0.0 and schedule(-30.25) == 0.0
+
+
+@pytest.mark.slow
+def test_ppo_on_a_budget_smaller_than_one_rollout_stays_finite():
+    """``rlbasics lq --method ppo --iterations 64``: one rollout of 8 x 250 steps; before, a
+    torch error ("found invalid values: tensor([[nan], ...") printed over 1000 lines."""
+    from baselines.compare import compare
+
+    result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", timesteps=64, seed=0)
+    assert result.timesteps_trained == 2000
+    assert np.isfinite(result.metrics["normalized_score"])

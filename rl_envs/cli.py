@@ -25,6 +25,16 @@ from rl_envs.solvers import policy_iteration, value_iteration
 from rl_envs.text import format_grid, policy_symbols, symbol_grid
 
 
+def _line(exc: BaseException) -> str:
+    """An error as the one line the CLI prints: its first line (torch, for one, puts a
+    tensor of a thousand lines in its messages), saying how many were left out."""
+    lines = str(exc).strip().splitlines() or [type(exc).__name__]
+    more = len(lines) - 1
+    return lines[0] + (
+        f" [{more} more line{'s' * (more > 1)} of {type(exc).__name__}]" if more else ""
+    )
+
+
 def _arg(check: Callable[..., Any], name: str, parse: type = int, **bounds: Any) -> Callable:
     """An argparse ``type`` that reads the text as ``parse`` (int or float) and hands it to
     ``check`` (one of :mod:`rl_envs.checks`): the CLI refuses exactly what a sweep file or
@@ -78,9 +88,9 @@ def _make(env_id: str, kwargs: dict[str, Any], gamma: float | None = None) -> Ta
             f"rlbasics: unknown env id {env_id!r} ({exc}); known: {', '.join(rl_envs.ENV_IDS)}"
         ) from None
     except ImportError as exc:  # "module:Id": the module is not there
-        raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
+        raise SystemExit(f"rlbasics: {env_id}: {_line(exc)}") from None
     except (TypeError, ValueError) as exc:  # an unknown or bad keyword argument
-        raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
+        raise SystemExit(f"rlbasics: {env_id}: {_line(exc)}") from None
     if not isinstance(env, TabularEnv) and isinstance(getattr(env, "P", None), dict):
         if gamma is None:
             raise SystemExit(
@@ -89,7 +99,7 @@ def _make(env_id: str, kwargs: dict[str, Any], gamma: float | None = None) -> Ta
         try:
             return TabularEnv(TabularModel.from_toy_text(env), None, gamma=gamma)
         except (TypeError, ValueError) as exc:
-            raise SystemExit(f"rlbasics: {env_id}: {exc}") from None
+            raise SystemExit(f"rlbasics: {env_id}: {_line(exc)}") from None
     if not isinstance(env, TabularEnv):
         raise SystemExit(f"rlbasics: {env_id} has no tabular model to solve")
     return env
@@ -118,7 +128,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     try:
         sol = solver(env.model, gamma=gamma)
     except (ValueError, RuntimeError) as exc:
-        raise SystemExit(f"rlbasics: {args.env_id}: {exc}") from None
+        raise SystemExit(f"rlbasics: {args.env_id}: {_line(exc)}") from None
     seconds = time.perf_counter() - start
     optimal = sol.optimal_actions
     names = env.model.action_names or tuple(str(a) for a in range(env.model.n_actions))
@@ -196,7 +206,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
             gamma=args.gamma,
         )
     except (ValueError, TypeError, OSError, ImportError, RuntimeError) as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
@@ -223,7 +233,7 @@ def cmd_bandit(args: argparse.Namespace) -> int:
     try:
         out = check_writable(Path(args.out))
     except OSError as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     bar = None
 
     def progress(total: int):
@@ -298,7 +308,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
             gamma=args.gamma,
         )
     except (ValueError, TypeError, OSError, RuntimeError) as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     except ImportError as exc:  # DQN's curve needs SB3
         raise SystemExit(
             f"rlbasics figure: the DQN curve needs the baselines extra ({exc.name} is "
@@ -346,14 +356,14 @@ def cmd_lq(args: argparse.Namespace) -> int:
     try:
         runs = run_variants(args.method, iterations=args.iterations, seed=args.seed)
     except ValueError as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     summaries = {label: run.summary() for label, run in runs.items()}
     out = None
     if args.out:
         try:
             out = check_writable(Path(args.out))
         except OSError as exc:
-            raise SystemExit(f"rlbasics: {exc}") from None
+            raise SystemExit(f"rlbasics: {_line(exc)}") from None
         png, js = out / f"lq-{args.method}.png", out / f"lq-{args.method}.json"
         atomic_write(png, lambda p: plots.lq_figure(runs, system, 50, p))
         curves = {label: {**summaries[label], "J_curve": [None if not np.isfinite(j) else j
@@ -392,7 +402,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         sweep = load_sweep(args.file)
     except SweepError as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     store = Path(args.out) if args.out else DEFAULT_ROOT / sweep.name
     if args.dry_run:
         from baselines.sweep import Store
@@ -423,7 +433,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
               "the same command again to do the rest", file=sys.stderr)  # fmt: skip
         return 130
     except (ValueError, OSError, RuntimeError, ImportError) as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     finally:
         signal.signal(signal.SIGTERM, previous)
     ran = len(outcome.ok) + len(outcome.failed)
@@ -454,7 +464,7 @@ def cmd_report(args: argparse.Namespace) -> int:
             args.store, out=args.out, reps=args.reps, seed=args.seed, plots=not args.no_plots
         )
     except (ValueError, OSError) as exc:
-        raise SystemExit(f"rlbasics: {exc}") from None
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     if args.json:
         print(report.summary.to_json(orient="records", indent=2))
         return 0

@@ -289,3 +289,15 @@ def test_solve_takes_a_gamma_for_frozen_lake(capsys):
     np.testing.assert_allclose(data["V"], value_iteration(m, gamma=0.99).V)
     assert data["gamma"] == 0.99 and data["V_grid"] is None
     assert data["return"] == pytest.approx(0.5420, abs=5e-5)
+
+
+def test_a_many_line_error_is_printed_as_one_line(capsys, monkeypatch):
+    """torch's errors carry whole tensors (before: a thousand lines after "rlbasics: ")."""
+
+    def fails(*args, **kwargs):
+        raise RuntimeError("found invalid values:\ntensor([[nan],\n        [nan]])")
+
+    monkeypatch.setattr("baselines.compare", fails)
+    code, line = error_line(capsys, ["compare", "RLBasics/GridWorld-v0"])
+    assert code == 1
+    assert line == "rlbasics: found invalid values: [2 more lines of RuntimeError]"

@@ -35,6 +35,14 @@ def _line(exc: BaseException) -> str:
     )
 
 
+def _write(atomic_write: Callable[..., None], path: Path, write: Callable[[Path], None]) -> None:
+    """``atomic_write(path, write)``, a failure (a full disk, a folder gone) as one line."""
+    try:
+        atomic_write(path, write)
+    except OSError as exc:
+        raise SystemExit(f"rlbasics: cannot write {path}: {_line(exc)}") from None
+
+
 def _arg(check: Callable[..., Any], name: str, parse: type = int, **bounds: Any) -> Callable:
     """An argparse ``type`` that reads the text as ``parse`` (int or float) and hands it to
     ``check`` (one of :mod:`rl_envs.checks`): the CLI refuses exactly what a sweep file or
@@ -253,7 +261,7 @@ def cmd_bandit(args: argparse.Namespace) -> int:
     if bar is not None:
         bar.close()
     png, js = out / f"figure-{args.figure}.png", out / f"figure-{args.figure}.json"
-    atomic_write(png, lambda p: plots.bandit_figure(data, p))
+    _write(atomic_write, png, lambda p: plots.bandit_figure(data, p))
     curves = {
         label: {
             "method": r.method,
@@ -285,7 +293,7 @@ def cmd_bandit(args: argparse.Namespace) -> int:
         "sweeps": sweeps,
     }
     text = json.dumps(record, indent=1)
-    atomic_write(js, lambda p: p.write_text(text + "\n"))
+    _write(atomic_write, js, lambda p: p.write_text(text + "\n"))
     print(figure_table(data))
     print(f"\nwrote {png} and {js} ({args.runs} runs x {args.steps} steps)")
     return 0
@@ -315,7 +323,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
             "missing): pip install -c constraints.txt -e '.[baselines]', or --no-dqn"
         ) from None
     stem = f"figure-{args.figure}"
-    atomic_write(out / f"{stem}.png", lambda p: plots.error_curves_figure(data, p))
+    _write(atomic_write, out / f"{stem}.png", lambda p: plots.error_curves_figure(data, p))
     curves = [data.sweeps, *data.learners]
     table = {
         "env_id": data.env_id,
@@ -332,7 +340,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
         ],
     }
     text = json.dumps(table, indent=2)
-    atomic_write(out / f"{stem}.json", lambda p: p.write_text(text + "\n"))
+    _write(atomic_write, out / f"{stem}.json", lambda p: p.write_text(text + "\n"))
     print(f"{data.env_id}  γ = {data.gamma}: max |Q̂ − q*| (exact q*)")
     for c in curves:
         unit = "sweeps" if c is data.sweeps else "steps"
@@ -365,12 +373,12 @@ def cmd_lq(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise SystemExit(f"rlbasics: {_line(exc)}") from None
         png, js = out / f"lq-{args.method}.png", out / f"lq-{args.method}.json"
-        atomic_write(png, lambda p: plots.lq_figure(runs, system, 50, p))
+        _write(atomic_write, png, lambda p: plots.lq_figure(runs, system, 50, p))
         curves = {label: {**summaries[label], "J_curve": [None if not np.isfinite(j) else j
                   for j in run.J.tolist()], "thetas": run.thetas.tolist()}
                   for label, run in runs.items()}  # fmt: skip
         text = json.dumps(curves, indent=1)
-        atomic_write(js, lambda p: p.write_text(text + "\n"))
+        _write(atomic_write, js, lambda p: p.write_text(text + "\n"))
     if args.json:
         print(json.dumps(summaries, indent=2))
         return 0

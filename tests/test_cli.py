@@ -301,3 +301,24 @@ def test_a_many_line_error_is_printed_as_one_line(capsys, monkeypatch):
     code, line = error_line(capsys, ["compare", "RLBasics/GridWorld-v0"])
     assert code == 1
     assert line == "rlbasics: found invalid values: [2 more lines of RuntimeError]"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["bandit", "--figure", "2.2", "--runs", "2", "--steps", "2", "--no-progress"],
+        ["figure", "18-9", "--no-dqn", "--sweeps", "1", "--steps", "10"],
+        ["lq", "--method", "es", "--iterations", "1"],
+    ],
+)
+def test_a_full_disk_is_one_line(capsys, monkeypatch, tmp_path, argv):
+    """Before: the OSError's traceback (the figures are written after the work is done)."""
+    import errno
+
+    def full(path, write):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(sys.modules["baselines.compare"], "atomic_write", full)
+    code, line = error_line(capsys, [*argv, "--out", str(tmp_path)])
+    assert code == 1 and line.startswith(f"rlbasics: cannot write {tmp_path}/")
+    assert line.endswith("No space left on device")

@@ -230,7 +230,7 @@ def reinforce(
     reward_to_go, baseline = _flag("reward_to_go", reward_to_go), _flag("baseline", baseline)
     normalize, seed = _flag("normalize", normalize), check_seed("seed", seed)
     _positive_int("iterations", iterations)
-    theta0 = _theta0(theta0)
+    horizon, theta0 = _positive_int("horizon", horizon), _theta0(theta0)
     rng = np.random.default_rng(seed)
     params = dict(alpha=alpha, n_trajectories=n, policy_std=std, reward_to_go=reward_to_go,
                   baseline=baseline, normalize=normalize, seed=seed)  # fmt: skip
@@ -288,7 +288,7 @@ def simple_es(
     )
     seed = check_seed("seed", seed)
     _positive_int("iterations", iterations)
-    theta0 = _theta0(theta0)
+    horizon, theta0 = _positive_int("horizon", horizon), _theta0(theta0)
     if mirrored and n % 2:
         raise ValueError(f"population must be even when mirrored, got {n}")
     alpha = check_range("alpha", alpha, 0.0, math.inf, open_low=True)
@@ -333,7 +333,7 @@ def cma_es(
     sigma0 = check_range("sigma0", sigma0, 0.0, math.inf, open_low=True)
     seed = check_seed("seed", seed)
     _positive_int("iterations", iterations)
-    theta0 = _theta0(theta0)
+    horizon, theta0 = _positive_int("horizon", horizon), _theta0(theta0)
     rng = np.random.default_rng(seed)
     # cma seeds NumPy's legacy generator (0..2**32 - 1) and takes 0 for "from the clock":
     # seed + 1, with the largest seed wrapped to 1

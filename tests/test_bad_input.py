@@ -213,6 +213,8 @@ def _lq(method="reinforce", **kwargs):
         (lambda: _lq(theta0=("0", "0")), "theta0 must be two finite numbers"),
         (lambda: _lq("es", mirrored=1), r"mirrored must be one of \[True, False\], got 1"),
         (lambda: _lq("es", population=50.0), "population must be a positive integer, got 50.0"),
+        (lambda: _lq(horizon=50.0), "horizon must be a positive integer, got 50.0"),  # TypeError
+        (lambda: _lq("cma", horizon=50.0), "horizon must be a positive integer, got 50.0"),
     ],
 )  # fmt: skip
 def test_learners_refuse_strings_bools_and_floats_for_counts(call, match):

@@ -363,3 +363,12 @@ def test_ppo_on_a_budget_smaller_than_one_rollout_stays_finite():
     result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", timesteps=64, seed=0)
     assert result.timesteps_trained == 2000
     assert np.isfinite(result.metrics["normalized_score"])
+
+
+@pytest.mark.parametrize("gamma", ["0.9", True])
+def test_judge_refuses_a_gamma_that_is_not_a_number(gamma):
+    """Before: ``float(gamma)``, so '0.9' was 0.9 and True was 1."""
+    from baselines import judge
+
+    with pytest.raises(ValueError, match=r"gamma must be a finite number in \[0, 1\]"):
+        judge("RLBasics/GridWorld-v0", Q=np.zeros((25, 4)), gamma=gamma)

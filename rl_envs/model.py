@@ -36,11 +36,11 @@ class ReadOnlyArray(np.ndarray):
     arithmetic, ``out=`` nor ``setflags(write=True)`` (on the array or on any of its
     ``base`` arrays) can write it; and its attributes (``shape``, ``dtype``, ...) cannot
     be reassigned. Views of it (slices, ``reshape``, ``.T``) are read-only arrays too.
-    Arithmetic, reductions and ``@`` return ordinary :class:`numpy.ndarray` results, and so
-    do :meth:`copy` and pickling; a fancy-indexed copy (``arr[[0, 2]]``) is new, writable
-    memory that behaves as an ordinary array. ``np.asarray(arr)`` is a plain read-only view
-    (as locked as ``arr``'s memory, and free of this class's Python-level overhead in a hot
-    loop). Make one with :func:`readonly`.
+    Arithmetic, reductions, ``@``, fancy indexing (``arr[[0, 2]]``), :meth:`copy` and
+    pickling return ordinary, writable :class:`numpy.ndarray` results. ``np.asarray(arr)``
+    is a plain read-only view (its memory as locked as ``arr``'s, and free of this class's
+    Python-level indexing overhead, about 1 µs, in a hot loop). Make one with
+    :func:`readonly`.
     """
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -54,6 +54,13 @@ class ReadOnlyArray(np.ndarray):
     def __array_wrap__(self, arr: Any, context: Any = None, return_scalar: bool = False) -> Any:
         arr = arr.view(np.ndarray)
         return arr[()] if return_scalar else arr
+
+    def __getitem__(self, key: Any) -> Any:
+        out = super().__getitem__(key)
+        # a fancy-indexed copy is new, writable memory: an ordinary array
+        if type(out) is ReadOnlyArray and out.flags.writeable:
+            return out.view(np.ndarray)
+        return out
 
     def copy(self, order: Literal["C", "F", "A", "K"] = "C") -> NDArray:  # type: ignore[override]
         return np.array(self, order=order, copy=True)

@@ -152,7 +152,9 @@ def test_reading_a_model_still_works_and_results_are_ordinary_arrays(m):
         np.testing.assert_array_equal((m.P @ V).reshape(q.shape), q)
     else:
         assert type(copy) is np.ndarray and copy.flags.writeable
-        assert m.P[[0, 1]].flags.writeable and type(m.P * 2) is np.ndarray
+        assert type(m.P[[0, 1]]) is np.ndarray and type(m.P * 2) is np.ndarray
+        assert type(m.terminal[np.array([0, 1])]) is np.ndarray
+        assert type(m.action_mask[0].copy()) is np.ndarray
         view = np.asarray(m.P)
         assert type(view) is np.ndarray and not view.flags.writeable
         with pytest.raises(ValueError, match="cannot set WRITEABLE flag"):
@@ -346,6 +348,13 @@ def test_the_largest_tolerance_allowed_keeps_its_guarantee():
     P = np.asarray(DENSE.P)
     free = TabularModel(P=P, R=np.zeros_like(P), terminal=DENSE.terminal, initial=DENSE.initial)
     assert not value_iteration(free, gamma=0.9, tol=5.0).V.any()
+    # rewards of 1e-9: the default tolerance (1e-10) is still allowed, a looser one is not
+    tiny = TabularModel(
+        P=P, R=np.asarray(DENSE.R) * 1e-10, terminal=DENSE.terminal, initial=DENSE.initial
+    )
+    assert value_iteration(tiny, gamma=0.9, exact=False).iterations > 1
+    with pytest.raises(ValueError, match=r"tol must be a finite number in \(0, 1e-10\]"):
+        value_iteration(tiny, gamma=0.9, tol=1e-9)
 
 
 @pytest.mark.parametrize(

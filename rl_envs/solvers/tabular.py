@@ -134,19 +134,23 @@ class Solution:
 #: A stopping tolerance (``tol``, ``theta``) may be at most this fraction of the model's
 #: reward scale ``max |r(s, a)|`` (over the available actions of non-terminal states).
 TOL_MAX_FRACTION = 1e-3
+#: The solvers' default stopping tolerance, accepted whatever the reward scale.
+DEFAULT_TOL = 1e-10
 
 
 def _check_tolerance(name: str, value: object, model: TabularModel) -> float:
-    """A stopping tolerance: a finite number in ``(0, TOL_MAX_FRACTION · max |r(s, a)|]``.
+    """A stopping tolerance: a finite number in ``(0, max(TOL_MAX_FRACTION · max |r(s, a)|,
+    DEFAULT_TOL)]``.
 
     The first sweep from zero changes the values by ``max |r|``, so a tolerance at or above
     it stops there, whatever the answer; below the bound, the guarantee of a sweep whose
     change is below ``tol`` (within ``tol·γ/(1-γ)`` of the fixed point for γ < 1) is within
-    0.1% of ``max |r|/(1-γ)``, the largest any value can be. A model that pays nothing
-    anywhere (every value 0) takes any positive tolerance."""
+    0.1% of ``max |r|/(1-γ)``, the largest any value can be. The default is always allowed
+    (a model whose rewards are all below 1e-7 would otherwise refuse it), and a model that
+    pays nothing anywhere (every value 0) takes any positive tolerance."""
     pays = model.action_mask & ~model.terminal[:, None]
     scale = float(np.abs(model.reward[pays]).max(initial=0.0))
-    high = TOL_MAX_FRACTION * scale if scale > 0 else np.inf
+    high = max(TOL_MAX_FRACTION * scale, DEFAULT_TOL) if scale > 0 else np.inf
     try:
         return check_real(name, value, low=0.0, high=high, low_open=True)
     except ValueError as exc:
@@ -460,7 +464,7 @@ def policy_evaluation(
     *,
     gamma: float,
     method: str = "exact",
-    theta: float = 1e-10,
+    theta: float = DEFAULT_TOL,
     max_iterations: int = 100_000,
     horizon: int | None = None,
 ) -> NDArray[np.float64]:
@@ -473,8 +477,7 @@ def policy_evaluation(
     would take ~20 s; see :func:`_solve_large`). ``method="iterative"`` repeats the
     synchronous backup ``v ← r_π + γ P_π v`` from ``v = 0`` until the largest change is
     below ``theta`` (Sutton & Barto, section 4.1), raising :class:`ConvergenceError` after
-    ``max_iterations`` sweeps; ``theta`` must be in ``(0, TOL_MAX_FRACTION · max |r(s, a)|]``,
-    as ``tol`` in :func:`value_iteration`.
+    ``max_iterations`` sweeps; ``theta`` is bounded as ``tol`` in :func:`value_iteration`.
 
     ``horizon=H`` gives instead the exact expected return of the first ``H`` steps,
     ``Σ_{k<H} (γ P_π)^k r_π`` (the value an episode truncated after ``H`` steps collects);
@@ -795,7 +798,7 @@ def value_iteration(
     model: TabularModel,
     *,
     gamma: float,
-    tol: float = 1e-10,
+    tol: float = DEFAULT_TOL,
     max_iterations: int = 100_000,
     V0: ArrayLike | None = None,
     exact: bool = True,
@@ -804,10 +807,11 @@ def value_iteration(
 
     Synchronous sweeps ``v ← max_a [r + γ P v]`` from ``V0`` (zeros) until the largest change
     in a sweep is below ``tol``; for γ < 1 the iterate is then within ``tol·γ/(1-γ)`` of v*.
-    ``iterations`` reports the sweeps done. ``tol`` must be a finite number in
-    ``(0, TOL_MAX_FRACTION · max |r(s, a)|]`` (:data:`TOL_MAX_FRACTION` = 1e-3; the largest
-    ``|r|`` over available actions of non-terminal states): a larger one could stop after
-    the first sweep, and this bound keeps the guarantee within 0.1% of ``max |r|/(1-γ)``.
+    ``iterations`` reports the sweeps done. ``tol`` (default :data:`DEFAULT_TOL` = 1e-10,
+    always allowed) must be a finite number in ``(0, TOL_MAX_FRACTION · max |r(s, a)|]``
+    (:data:`TOL_MAX_FRACTION` = 1e-3; the largest ``|r|`` over available actions of
+    non-terminal states): a larger one could stop after the first sweep, and this bound
+    keeps the guarantee within 0.1% of ``max |r|/(1-γ)``.
 
     With ``exact=True`` (the default) the greedy policy of the last iterate is then evaluated
     exactly; when one improvement step confirms it optimal (no action better by more than
@@ -867,7 +871,7 @@ def q_value_iteration(
     model: TabularModel,
     *,
     gamma: float,
-    tol: float = 1e-10,
+    tol: float = DEFAULT_TOL,
     max_iterations: int = 100_000,
     raise_on_max: bool = True,
 ) -> Solution:

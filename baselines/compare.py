@@ -414,6 +414,7 @@ def plan_run(
         gamma = check_gamma(gamma)
     from baselines.config import load_hyperparams
 
+    yaml_file = isinstance(hyperparams, str | os.PathLike) and hyperparams != "defaults"
     if isinstance(hyperparams, dict):
         entry = {**load_hyperparams(algo, env_id), **hyperparams}
     elif hyperparams == "defaults":
@@ -436,11 +437,11 @@ def plan_run(
         truth_gamma = getattr(env.unwrapped, "gamma", None) if gamma is None else gamma
         _check_judgeable(env, env_id, truth_gamma)
         if algo in LEARNERS:
-            _check_values(env, algo, entry, truth_gamma)
+            _check_values(env, algo, entry, truth_gamma, yaml_file)
         else:
             if gamma is not None and "gamma" in entry:
                 entry["gamma"] = gamma  # the discount asked for replaces the file's
-            check_sb3_values(algo, entry, truth_gamma, env_id)
+            check_sb3_values(algo, entry, truth_gamma, env_id, yaml_file=yaml_file)
     finally:
         env.close()
     if tasks is not None and not bandit:
@@ -619,17 +620,26 @@ _SB3_CHECKS: dict[str, Callable[[str, Any], Any]] = {
 
 
 def check_sb3_values(
-    algo: str, entry: dict[str, Any], gamma: float | None, env_id: str = "the env"
+    algo: str,
+    entry: dict[str, Any],
+    gamma: float | None,
+    env_id: str = "the env",
+    *,
+    yaml_file: bool = False,
 ) -> None:
     """Every SB3 hyperparameter value of ``entry`` that has a type (numbers, counts,
     switches, schedules), checked before any training: ``learning_rate: abc`` is refused
     here, naming the key, rather than by an assertion deep inside SB3. Also the file's
     ``gamma`` against the one the exact truth uses. (``policy_kwargs`` and ``env_wrapper``
-    are parsed, and refused if malformed, when the agent is made.)"""
+    are parsed, and refused if malformed, when the agent is made.) ``yaml_file``: the entry
+    was read from the user's YAML file (a refused ``1e-3`` then says how YAML read it)."""
     for key, value in entry.items():
         check = _SB3_CHECKS.get(key)
         if check is not None:
-            check(key, value)
+            try:
+                check(key, value)
+            except ValueError as exc:
+                raise ValueError(f"{exc}{_yaml_hint(value) if yaml_file else ''}") from None
     if gamma is not None and "gamma" in entry and abs(float(entry["gamma"]) - gamma) > 1e-12:
         raise ValueError(
             f"gamma={entry['gamma']} in the hyperparameters for {env_id}, but the exact truth "
@@ -637,7 +647,9 @@ def check_sb3_values(
         )
 
 
-def _check_values(env: gym.Env, algo: str, entry: dict[str, Any], gamma: float | None) -> None:
+def _check_values(
+    env: gym.Env, algo: str, entry: dict[str, Any], gamma: float | None, yaml_file: bool
+) -> None:
     """A tabular learner's hyperparameter values, checked by the learner itself: one step
     on ``env`` (its checks run before its first step), so that ``alpha = -1`` is refused
     before a sweep starts rather than in each of its runs."""
@@ -652,7 +664,21 @@ def _check_values(env: gym.Env, algo: str, entry: dict[str, Any], gamma: float |
             **{k: v for k, v in entry.items() if k != "n_timesteps"},
         )
     except (ValueError, TypeError, ArithmeticError) as exc:  # int(inf): OverflowError
-        raise ValueError(str(exc)) from None
+        key = str(exc).split(" ", 1)[0]  # the learners' messages start with the argument
+        raise ValueError(f"{exc}{_yaml_hint(entry.get(key)) if yaml_file else ''}") from None
+
+
+def _yaml_hint(value: Any) -> str:
+    """A string that reads as a number: YAML 1.1 (PyYAML) takes ``1e-3`` for a string."""
+    if not isinstance(value, str):
+        return ""
+    try:
+        float(value)
+    except ValueError:
+        return ""
+    mantissa, e, exponent = value.lower().partition("e")
+    dotted = value if "." in mantissa else f"{mantissa}.0{e}{exponent}"
+    return f" (YAML reads {value} as a string: write {dotted}, or !!float {value})"
 
 
 def _check_learnable(env: gym.Env, env_id: str, algo: str) -> None:

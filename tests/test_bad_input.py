@@ -372,3 +372,24 @@ def test_judge_refuses_a_gamma_that_is_not_a_number(gamma):
 
     with pytest.raises(ValueError, match=r"gamma must be a finite number in \[0, 1\]"):
         judge("RLBasics/GridWorld-v0", Q=np.zeros((25, 4)), gamma=gamma)
+
+
+@pytest.mark.parametrize(
+    ("algo", "text", "match"),
+    [
+        ("dqn", "learning_rate: 1e-3", r"got '1e-3' \(YAML reads 1e-3 as a string: write "
+         r"1\.0e-3, or !!float 1e-3\)$"),
+        ("q-learning", "alpha: 5e-1", r"^alpha must be a finite number in \(0, 1\], got '5e-1' "
+         r"\(YAML reads 5e-1 as a string: write 5\.0e-1, or !!float 5e-1\)$"),
+    ],
+)  # fmt: skip
+def test_a_yaml_number_read_as_a_string_says_so(tmp_path, algo, text, match):
+    """PyYAML (YAML 1.1) reads 1e-3 as the string '1e-3'."""
+    from baselines.compare import plan_run
+
+    conf = tmp_path / "h.yml"
+    conf.write_text(f"RLBasics/GridWorld-v0:\n  {text}\n")
+    with pytest.raises(ValueError, match=match):
+        plan_run("RLBasics/GridWorld-v0", algo=algo, hyperparams=conf)
+    with pytest.raises(ValueError, match=r"got '.*'$"):  # not from a YAML file: no hint
+        plan_run("RLBasics/GridWorld-v0", algo=algo, hyperparams=dict([text.split(": ")]))

@@ -21,6 +21,11 @@ Per env × algo × variant (runs that differ only in the seed), over its finishe
 Every number is a statistic of exact numbers: each run's score and error come from exact
 policy evaluation on the env's model (``compare``), none from rollouts. A prediction
 learner (td0, mc) has no policy: its score is blank and its error is ``max |V̂ − v_π|``.
+
+The rows are the store's valid rows (:meth:`~baselines.sweep.Store.problem`): every other
+file of ``results/`` is skipped, named with the reason in the report's text, and not
+counted; a copy of a row under another name is counted once. An interval needs at least
+:data:`MIN_REPS` bootstrap resamples.
 """
 
 from __future__ import annotations
@@ -33,11 +38,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from rl_envs.checks import check_int, check_seed
+
 #: The two per-run numbers the report aggregates, and what the tables call them.
 METRICS = {"normalized_score": "score", "value_error_max": "value_error"}
 #: Runs of one group differ only in the seed.
 GROUP = ["env_id", "algo", "variant"]
 CONFIDENCE = 0.95
+#: The fewest bootstrap resamples of an interval: 5 in each 2.5% tail of a 95% interval
+#: (``5 / 0.025``), so that each bound is an order statistic with resamples beyond it
+#: rather than an extreme resample (with ``reps = 1`` the "interval" is one resample's IQM
+#: and need not contain the IQM). Efron & Tibshirani (1993, ch. 19) advise 1000 or more;
+#: the default is 10,000.
+MIN_REPS = round(5 / ((1 - CONFIDENCE) / 2))
 
 
 def iqm(scores: Any, axis: int | None = None) -> Any:
@@ -64,6 +77,7 @@ def bootstrap(scores: np.ndarray, statistic: Any, *, reps: int, seed: int) -> tu
     """
     from arch.bootstrap import IIDBootstrap
 
+    check_reps(reps)
     scores = np.asarray(scores, dtype=float)
     point = np.asarray(statistic(scores), dtype=float)
     if scores.shape[0] < 2:  # one run: nothing to resample; the interval is the point
@@ -74,6 +88,17 @@ def bootstrap(scores: np.ndarray, statistic: Any, *, reps: int, seed: int) -> tu
     if np.isposinf(scores).any():  # a diverged run: inf - inf made NaN of an infinite bound
         interval = np.where(np.isnan(interval), np.inf, interval)
     return point, interval[0], interval[1]
+
+
+def check_reps(reps: Any) -> int:
+    """``reps`` if it is an integer >= :data:`MIN_REPS`, else a ValueError saying why."""
+    try:
+        return check_int("reps", reps, low=MIN_REPS)
+    except ValueError as exc:
+        raise ValueError(
+            f"{exc}: a 95% percentile interval needs at least {MIN_REPS} bootstrap resamples "
+            "(5 in each 2.5% tail)"
+        ) from None
 
 
 def iqm_interval(scores: Any, *, reps: int = 10_000, seed: int = 0) -> tuple[float, ...]:
@@ -112,7 +137,7 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
             row.update({f"{name}_iqm": point, f"{name}_low": low, f"{name}_high": high})
         policy = len(ok) and not np.isnan(metric_values(ok, "normalized_score")).all()
         if policy:
-            reached = ok["steps_to_optimal"].notna()
+            reached = ok.get("steps_to_optimal", pd.Series(np.nan, ok.index)).notna()
             steps = ok.loc[reached, "steps_to_optimal"]
             row["optimal_runs"] = int(reached.sum())
             row["optimal_fraction"] = float(reached.mean())
@@ -196,7 +221,7 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
                 continue
             table = np.array(
                 [
-                    np.interp(steps, [r["timesteps"] for r in c], [float(r[key]) for r in c])
+                    np.interp(steps, [r["timesteps"] for r in c], [_float(r[key]) for r in c])
                     for c in curves
                 ]
             )
@@ -206,6 +231,10 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
             )  # (runs, tasks, steps), as rliable's sample-efficiency curves
         out.append(result)
     return out
+
+
+def _float(value: Any) -> float:
+    return np.nan if value is None else float(value)
 
 
 def _iqm_per_step(scores: np.ndarray) -> np.ndarray:
@@ -271,6 +300,8 @@ class Report:
     summary: pd.DataFrame
     text: str
     files: tuple[Path, ...]
+    #: ``(file name, why)`` of each file of ``results/`` that is not a valid row
+    skipped: tuple[tuple[str, str], ...] = ()
 
 
 def write_report(
@@ -282,14 +313,27 @@ def write_report(
     plots: bool = True,
 ) -> Report:
     """Summarise a sweep's store into ``out`` (default ``STORE/report``): ``summary.csv``,
-    ``summary.txt`` and, unless ``plots`` is False, ``scores.png`` and ``curves.png``."""
+    ``summary.txt`` and, unless ``plots`` is False, ``scores.png`` and ``curves.png``.
+    Files of ``results/`` that are not valid rows are skipped: the text ends with how many
+    and why, per file (:attr:`Report.skipped`)."""
     from baselines.compare import atomic_write, check_writable
-    from baselines.sweep import load_results
+    from baselines.sweep import Store, rows_frame
 
-    if not isinstance(reps, int) or reps < 1:
-        raise ValueError(f"reps must be a positive integer, got {reps!r}")
+    reps = check_reps(reps)
+    seed = check_seed("seed", seed)
     store = Path(store)
-    frame = load_results(store)
+    rows, skipped = Store(store).existing().scan()
+    frame = rows_frame(list(rows.values()))
+    note = ""
+    if skipped:
+        results, quarantine = Store(store).results, Store(store).quarantined
+        note = (
+            f"skipped {len(skipped)} files of {results} that are not valid rows (not counted; "
+            f"the next `rlbasics sweep` into this store moves them into {quarantine} and "
+            "redoes their runs):\n" + "\n".join(f"  {name}: {why}" for name, why in skipped)
+        )
+    if frame.empty:
+        raise ValueError(f"{store} has no valid rows yet" + (f"; {note}" if note else ""))
     summary = summarize(frame, reps=reps, seed=seed)
     text = format_summary(summary)
     failed = frame[frame["status"] != "ok"]
@@ -297,6 +341,8 @@ def write_report(
         text += f"\n\n{len(failed)} failed runs:\n" + "\n".join(
             f"  {r.run_id}: {r.error}" for r in failed.itertuples()
         )
+    if note:
+        text += "\n\n" + note
     out = check_writable(store / "report" if out is None else out)
     files = [out / "summary.csv", out / "summary.txt"]
     atomic_write(files[0], lambda p: summary.to_csv(p, index=False))
@@ -313,4 +359,4 @@ def write_report(
             files += [scores, path]
         else:
             files.append(scores)
-    return Report(out=out, summary=summary, text=text, files=tuple(files))
+    return Report(out=out, summary=summary, text=text, files=tuple(files), skipped=tuple(skipped))

@@ -26,15 +26,23 @@ plan_run`) before any run starts; an error names the file's line and the valid v
 
 The store, one directory per sweep::
 
-    sweep.toml                the file of the last sweep run into it
+    sweep.toml                the sweep file the store belongs to
     results/<run_id>.json     one row per run, written atomically when the run ends
+    quarantine/               files of results/ that were no valid row (moved, never deleted)
     report/                   what ``rlbasics report`` writes
 
 A row holds every key of ``compare --json`` (the learning curve included), ``config`` (what
 the sweep file asked for), ``status`` ("ok" or "failed"; a failed row has ``error`` and
 ``traceback``), ``run_id``, ``variant``, the host and the times. A run's id is a digest of
 its config, so a rerun of the same file skips the finished runs and redoes the missing and
-failed ones; :func:`load_results` reads the store into one pandas DataFrame.
+failed ones; :func:`load_results` reads the store into one pandas DataFrame. What a valid
+row is, is said once, in :meth:`Store.problem`: the report skips (and names) every other
+file, and the next sweep moves it into ``quarantine/`` and redoes its run. A store belongs to
+one sweep file: another file is refused (see :func:`run_sweep`), the same one resumes.
+
+Sizes are checked before memory is spent: a sweep file may name at most :data:`MAX_RUNS`
+runs (counted from the grid's sizes before any list is built; ``RLBASICS_MAX_RUNS`` raises
+it).
 """
 
 from __future__ import annotations
@@ -44,11 +52,14 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import math
 import multiprocessing
 import os
 import re
+import signal
 import socket
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -60,6 +71,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import rl_envs
+from rl_envs.checks import SEED_MAX, check_int, check_seed
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -73,6 +85,10 @@ TOP_KEYS = ("name", "grid")
 #: Where ``rlbasics sweep`` puts a sweep's store unless told: ``runs/<name>``.
 DEFAULT_ROOT = Path("runs")
 BACKENDS = ("local", "ray")
+#: The most runs one sweep file may name (counted before any list of runs is built); the
+#: environment variable ``RLBASICS_MAX_RUNS`` replaces it. A row is about 10-50 kB (its
+#: learning curve), so 10^5 runs are a few GB of store and hours to days of cores.
+MAX_RUNS = 100_000
 
 
 class SweepError(ValueError):
@@ -176,9 +192,17 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file (see the module docstring)."""
     path = Path(path)
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as exc:
         raise SweepError(f"{path}: cannot read the sweep file: {exc.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise SweepError(
+            f"{path}:{line}: not UTF-8 text (TOML files are UTF-8): byte "
+            f"0x{data[exc.start]:02x} at position {exc.start}"
+        ) from None
     return parse_sweep(text, name=path.stem, source=str(path))
 
 
@@ -199,10 +223,11 @@ def parse_sweep(text: str, *, name: str = "sweep", source: str = "<sweep>") -> S
         lines.fail(None, ("grid",), "grid must be an array of tables: write [[grid]]")
     defaults = {k: v for k, v in data.items() if k in GRID_KEYS}
     runs: dict[str, RunConfig] = {}  # by run id: a run two grids name is run once
+    named = [0]  # runs the grids name so far, counted before they are built
     for index, group in enumerate(groups):
         where = index if "grid" in data else None
         _known_keys(group, GRID_KEYS, lines, where, f"[[grid]] number {index + 1}")
-        for run in _expand(defaults, group, lines, where):
+        for run in _expand(defaults, group, lines, where, named):
             runs.setdefault(run.run_id, run)
     if not runs:
         lines.fail(None, (), "the sweep has no runs")
@@ -220,10 +245,28 @@ def _known_keys(
             lines.fail(where, (key,), f"unknown key {key!r} in {what}; valid: {', '.join(keys)}")
 
 
+def max_runs() -> int:
+    """:data:`MAX_RUNS`, or the environment variable ``RLBASICS_MAX_RUNS`` if set."""
+    text = os.environ.get("RLBASICS_MAX_RUNS")
+    if text is None:
+        return MAX_RUNS
+    try:
+        number = int(text)
+    except ValueError:
+        number = text
+    return check_int("RLBASICS_MAX_RUNS", number, low=1)
+
+
 def _expand(
-    defaults: dict[str, Any], group: dict[str, Any], lines: _Lines, where: int | None
+    defaults: dict[str, Any],
+    group: dict[str, Any],
+    lines: _Lines,
+    where: int | None,
+    named: list[int],
 ) -> Iterator[RunConfig]:
-    """The runs of one ``[[grid]]``: its keys over the top-level defaults."""
+    """The runs of one ``[[grid]]``: its keys over the top-level defaults. ``named[0]``
+    counts the runs of the grids so far; above :func:`max_runs` the file is refused before
+    this grid's runs are built."""
     from baselines.compare import ALGOS, hyperparameter_names
 
     def get(key: str) -> tuple[Any, int | None]:
@@ -248,25 +291,30 @@ def _expand(
 
     envs, _ = names("envs", rl_envs.ENV_IDS, "env")
     algos, algos_at = names("algos", ALGOS, "algo")
-    seeds_value, at = get("seeds")
+    seeds_value, seeds_at = get("seeds")
     if seeds_value is None:
         lines.fail(where, ("seeds",), "seeds is missing: a count (seeds 0..n-1) or a list")
-    if _is_int(seeds_value) and seeds_value >= 1:
-        seeds = list(range(seeds_value))
-    elif (
-        isinstance(seeds_value, list)
-        and seeds_value
-        and all(_is_int(s) and s >= 0 for s in seeds_value)
-    ):
-        seeds = list(dict.fromkeys(seeds_value))
+    if isinstance(seeds_value, list) and seeds_value:
+        for seed in seeds_value:  # rl_envs.checks: the CLI's --seed check
+            try:
+                check_seed("seeds", seed)
+            except ValueError as exc:
+                lines.fail(seeds_at, ("seeds",), str(exc), value=seed)
+        n_seeds = len(set(seeds_value))
     else:
-        lines.fail(
-            at, ("seeds",), f"seeds must be a count >= 1 or a list of seeds >= 0, got "
-            f"{seeds_value!r}"
-        )  # fmt: skip
-    budgets = _swept(get("timesteps"), listable=True)
-    eval_freq = _swept(get("eval_freq"))[0]
-    tasks = _swept(get("tasks"))[0]
+        try:
+            n_seeds = check_int("seeds", seeds_value, low=1, high=SEED_MAX + 1)
+        except ValueError:
+            lines.fail(
+                seeds_at, ("seeds",), f"seeds must be a count in 1..{SEED_MAX + 1} (seeds "
+                f"0..n-1) or a non-empty list of seeds in 0..{SEED_MAX}, got {seeds_value!r}",
+            )  # fmt: skip
+    budgets = [
+        _checked(get("timesteps"), "timesteps", lines, v)
+        for v in _swept(get("timesteps"), listable=True)
+    ]
+    eval_freq = _checked(get("eval_freq"), "eval_freq", lines, _swept(get("eval_freq"))[0])
+    tasks = _checked(get("tasks"), "tasks", lines, _swept(get("tasks"))[0])
     overrides = _hyperparams(defaults, group, where, lines, ALGOS)
     for algo in group.get("hyperparams") or {}:
         if algo not in algos:  # settings that would silently do nothing
@@ -275,6 +323,25 @@ def _expand(
                 f"hyperparams for {algo}, which this grid does not run (algos: "
                 f"{', '.join(algos)})",
             )  # fmt: skip
+
+    # the size, from the grid's lengths (a list's repeats counted: at most this many runs)
+    variants = sum(
+        len(budgets) * math.prod(
+            len(v) if isinstance(v, list) else 1 for v in overrides.get(algo, ({}, {}))[0].values()
+        )
+        for algo in algos
+    )  # fmt: skip
+    named[0] += len(envs) * variants * n_seeds
+    limit = max_runs()
+    if named[0] > limit:
+        lines.fail(
+            seeds_at, ("seeds",),
+            f"the sweep names {named[0]:,} runs (envs x algos x budgets x hyperparameter "
+            f"values x seeds), more than MAX_RUNS = {limit:,} per sweep file: split it into "
+            "several sweep files, each with its own store (--out), or raise the limit with "
+            "the environment variable RLBASICS_MAX_RUNS",
+        )  # fmt: skip
+    seeds = list(dict.fromkeys(seeds_value)) if isinstance(seeds_value, list) else range(n_seeds)
 
     for algo in algos:
         params, where_set = overrides.get(algo, ({}, {}))
@@ -324,6 +391,18 @@ def _expand(
 
 def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _checked(found: tuple[Any, int | None], key: str, lines: _Lines, value: Any) -> Any:
+    """``value`` (one of ``key``'s values; None: unset) through the CLI's check, a positive
+    integer (``1e3`` is refused: it would name another run than ``1000``), or the file's
+    error at its line."""
+    if value is None:
+        return None
+    try:
+        return check_int(key, value, low=1)
+    except ValueError as exc:
+        lines.fail(found[1], (key,), str(exc), value=value if isinstance(value, int) else None)
 
 
 def _swept(found: tuple[Any, int | None], listable: bool = False) -> list[Any]:
@@ -579,36 +658,197 @@ class Store:
 
     Rows are written by the process that runs the sweep (never by workers, which may be on
     other machines): to a temporary file, flushed to disk, then renamed, so a row is either
-    whole or absent.
+    whole or absent. Every other file in ``results/`` (:meth:`problem` says why) is left
+    out of :meth:`rows`, named by :meth:`scan`, and moved into ``quarantine/`` by
+    :meth:`quarantine`, which the sweep calls before it plans: its run is redone.
     """
+
+    #: Keys and types of every row (ok and failed); ``env_id``, ``algo`` and ``seed`` equal
+    #: the config's.
+    ROW_KEYS: Mapping[str, type | tuple[type, ...]] = {
+        "run_id": str,
+        "status": str,
+        "variant": str,
+        "config": dict,
+        "env_id": str,
+        "algo": str,
+        "seed": int,
+    }
+    STATUSES = ("ok", "failed")
 
     def __init__(self, root: str | Path) -> None:
         self.root = Path(root)
         self.results = self.root / "results"
+        self.quarantined = self.root / "quarantine"
+
+    @staticmethod
+    def problem(name: str, row: Any) -> str | None:
+        """Why ``row`` (parsed from ``results/<name>``) is not a valid row of a store, or
+        None if it is. A valid row is a JSON object with :attr:`ROW_KEYS` of their types;
+        ``status`` "ok" or "failed"; ``config`` a :class:`RunConfig`'s whose digest is
+        ``run_id`` (a row of this code's runs, not edited) and whose env, algo and seed are
+        the row's; in the file ``<run_id>.json``. An "ok" row has every key of
+        ``compare --json`` (:data:`~baselines.compare.REQUIRED_KEYS`, the metrics numbers
+        or null), an integer ``timesteps``, and where present ``steps_to_optimal`` (an
+        number or null), ``return_optimal`` (a number or null) and ``curve`` (a list of
+        evaluations, each with an integer ``timesteps``, its score and value error numbers
+        or null): what the report reads. A "failed" row has a string ``error``."""
+        from baselines.compare import REQUIRED_KEYS
+
+        if not isinstance(row, dict):
+            return f"not a row: a JSON {_json_type(row)}, not an object"
+        missing = [k for k in Store.ROW_KEYS if k not in row]
+        if row.get("status") == "ok":
+            missing += [k for k in REQUIRED_KEYS if k not in row and k not in missing]
+        elif row.get("status") == "failed" and "error" not in row:
+            missing.append("error")
+        if missing:
+            return f"missing keys: {', '.join(missing)}"
+        for key, kind in Store.ROW_KEYS.items():
+            if not isinstance(row[key], kind) or isinstance(row[key], bool):
+                return f"{key} must be a JSON {_json_type(kind())}, got {row[key]!r}"
+        if row["status"] not in Store.STATUSES:
+            return f"status must be 'ok' or 'failed', got {row['status']!r}"
+        try:
+            cfg = RunConfig(**row["config"])
+            run_id = cfg.run_id
+        except (TypeError, ValueError) as exc:
+            return f"config is not a run's config ({exc})"
+        if row["run_id"] != run_id:
+            return (
+                f"run_id {row['run_id']!r} is not its config's ({run_id}): not a run this "
+                "code wrote, or edited"
+            )
+        for key in ("env_id", "algo", "seed"):
+            if row[key] != getattr(cfg, key):
+                return f"{key} {row[key]!r} is not its config's ({getattr(cfg, key)!r})"
+        if name != f"{run_id}.json":
+            return f"holds run {run_id}, whose file is {run_id}.json"
+        if row["status"] == "failed":
+            return None if isinstance(row["error"], str) else "error must be a string"
+        metrics = [k for k in REQUIRED_KEYS if k not in ("env_id", "algo", "seed", "timesteps")]
+        for key in [*metrics, "return_optimal"]:
+            if key in row and not _number_or_null(row[key]):
+                return f"{key} must be a number or null, got {row[key]!r}"
+        if not _is_int(row["timesteps"]):
+            return f"timesteps must be an integer, got {row['timesteps']!r}"
+        if "steps_to_optimal" in row and not _number_or_null(row["steps_to_optimal"]):
+            return f"steps_to_optimal must be a number or null, got {row['steps_to_optimal']!r}"
+        curve = row.get("curve", [])
+        if not isinstance(curve, list):
+            return f"curve must be a list of evaluations, got {_json_type(curve)}"
+        for point in curve:  # what the report reads of it
+            if not (isinstance(point, dict) and _is_int(point.get("timesteps"))):
+                return f"curve: an evaluation without an integer timesteps: {point!r:.80}"
+            for key in ("normalized_score", "value_error_max"):
+                if key in point and not _number_or_null(point[key]):
+                    return f"curve: {key} must be a number or null, got {point[key]!r:.80}"
+        return None
+
+    def scan(self) -> tuple[dict[str, dict[str, Any]], list[tuple[str, str]]]:
+        """``(rows, skipped)``: the valid rows by run id, in run-id order, and ``(file
+        name, why)`` for every other entry of ``results/`` (a temporary a killed sweep
+        left, unreadable or non-UTF-8 bytes, not JSON, not a valid row: :meth:`problem`;
+        a copy of a row under another name is reported as a copy)."""
+        rows: dict[str, dict[str, Any]] = {}
+        skipped: list[tuple[str, str]] = []
+        if not self.results.is_dir():
+            return rows, skipped
+        copies: list[tuple[str, Any]] = []
+        for path in sorted(self.results.iterdir()):
+            name = path.name
+            if name.startswith(".") and name.endswith(".tmp"):
+                skipped.append((name, "a temporary file of a write that did not finish"))
+                continue
+            if not name.endswith(".json") or not path.is_file():
+                kind = "a directory" if path.is_dir() else "not a row file"
+                skipped.append((name, f"{kind} (rows are files <run_id>.json)"))
+                continue
+            try:
+                data = path.read_bytes()
+                row = json.loads(data.decode("utf-8"))
+            except OSError as exc:
+                skipped.append((name, f"cannot read it: {exc.strerror}"))
+                continue
+            except UnicodeDecodeError as exc:
+                skipped.append((name, f"not UTF-8 text (byte 0x{data[exc.start]:02x} at "
+                                      f"position {exc.start})"))  # fmt: skip
+                continue
+            except json.JSONDecodeError as exc:
+                why = "empty" if not data.strip() else f"not JSON ({exc})"
+                skipped.append((name, why))
+                continue
+            why = self.problem(name, row)
+            if why is None:
+                rows[row["run_id"]] = row
+            elif why.startswith("holds run "):  # a copy under another name
+                copies.append((name, row))
+            else:
+                skipped.append((name, why))
+        for name, row in copies:
+            run_id = row["run_id"]
+            if run_id not in rows:
+                why = f"holds run {run_id} under another name ({run_id}.json is missing or bad)"
+            elif _canonical(rows[run_id]) == _canonical(row):
+                why = f"a copy of {run_id}.json (counted once, as {run_id}.json)"
+            else:
+                why = f"holds run {run_id}, like {run_id}.json, but differs from it: only "
+                why += f"{run_id}.json, the file the sweep wrote, is counted"
+            skipped.append((name, why))
+        return dict(sorted(rows.items())), sorted(skipped)
+
+    def existing(self) -> Store:
+        """This store, if it is one (it has ``results/``), else a FileNotFoundError."""
+        if not self.results.is_dir():
+            raise FileNotFoundError(f"{self.root} is not a sweep store (it has no results/ folder)")
+        return self
 
     def rows(self) -> list[dict[str, Any]]:
-        """Every stored row, in run-id order (hidden and unreadable files skipped)."""
-        rows = []
-        if not self.results.is_dir():
-            return rows
-        for path in sorted(self.results.glob("*.json")):
-            if path.name.startswith("."):
-                continue  # a temporary file a killed sweep left
-            try:
-                rows.append(json.loads(path.read_text()))
-            except (OSError, json.JSONDecodeError):
-                continue  # not a row this code wrote: the run counts as missing
-        return rows
+        """Every valid row (:meth:`problem`), in run-id order; other files are left out
+        (:meth:`scan` names them)."""
+        return list(self.scan()[0].values())
 
     def finished(self) -> set[str]:
-        """Run ids with an "ok" row."""
-        return {r["run_id"] for r in self.rows() if r.get("status") == "ok"}
+        """Run ids with a valid "ok" row."""
+        return {r["run_id"] for r in self.rows() if r["status"] == "ok"}
+
+    def quarantine(self) -> list[tuple[str, str]]:
+        """Move every entry of ``results/`` that is not a valid row into ``quarantine/``
+        (a name already there gets a ``.1``, ``.2``... suffix; nothing is deleted), note
+        why in ``quarantine/README.txt``, and return ``(file name, why)`` of each. Call it
+        with the store locked: a temporary is then a killed sweep's, not a live write."""
+        _, skipped = self.scan()
+        if not skipped:
+            return []
+        self.quarantined.mkdir(parents=True, exist_ok=True)
+        notes = []
+        for name, why in skipped:
+            target = self.quarantined / name
+            k = 0
+            while target.exists():
+                k += 1
+                target = self.quarantined / f"{name}.{k}"
+            os.replace(self.results / name, target)
+            notes.append(f"{_now()}  results/{name} -> quarantine/{target.name}: {why}\n")
+        with open(self.quarantined / "README.txt", "a") as handle:
+            handle.writelines(notes)
+        return skipped
 
     def write(self, row: dict[str, Any]) -> Path:
-        """Store ``row`` atomically as ``results/<run_id>.json`` (replacing a failed one)."""
+        """Store ``row`` atomically as ``results/<run_id>.json`` (replacing a failed one).
+        A failed write (a full disk) leaves no file and raises OSError saying what to do."""
         self.results.mkdir(parents=True, exist_ok=True)
         path = self.results / f"{row['run_id']}.json"
-        _write_durably(path, json.dumps(row, indent=1, allow_nan=True) + "\n")
+        text = json.dumps(row, indent=1, allow_nan=True) + "\n"
+        try:
+            _write_durably(path, text)
+        except OSError as exc:
+            raise OSError(
+                exc.errno,
+                f"cannot store the row of {row['run_id']} in {self.results}: "
+                f"{exc.strerror or exc}; the sweep stopped; the rows stored before are "
+                "intact: make room and run the same command again to do the rest",
+            ) from exc
         return path
 
     @contextlib.contextmanager
@@ -629,6 +869,19 @@ class Store:
                 yield
             finally:
                 fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _json_type(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "boolean"
+    kinds = {dict: "object", list: "list", str: "string", int: "integer", float: "number"}
+    return kinds.get(type(value), type(value).__name__)
+
+
+def _number_or_null(value: Any) -> bool:
+    return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool))
 
 
 def _write_durably(path: Path, text: str) -> None:
@@ -653,13 +906,15 @@ def _write_durably(path: Path, text: str) -> None:
 def load_results(store: str | Path) -> Any:
     """The store's rows as a pandas DataFrame, one row per run: ``run_id``, ``status``,
     ``env_id``, ``algo``, ``seed``, ``variant``, every metric of ``compare --json`` as a
-    column, ``curve`` (a list of dicts) and ``config``/``hyperparams`` (dicts)."""
+    column, ``curve`` (a list of dicts) and ``config``/``hyperparams`` (dicts). Only valid
+    rows (:meth:`Store.problem`); :meth:`Store.scan` names the files left out."""
+    return rows_frame(Store(store).existing().rows())
+
+
+def rows_frame(rows: list[dict[str, Any]]) -> Any:
+    """Rows (:meth:`Store.rows`) as :func:`load_results`' DataFrame."""
     import pandas as pd
 
-    root = Path(store)
-    if not (root / "results").is_dir():
-        raise FileNotFoundError(f"{root} is not a sweep store (it has no results/ folder)")
-    rows = Store(root).rows()
     first = ["run_id", "status", "env_id", "algo", "seed", "variant", "plan_id"]
     frame = pd.DataFrame(rows)
     if frame.empty:
@@ -677,6 +932,8 @@ class Outcome:
     skipped: int
     ok: list[str] = field(default_factory=list)
     failed: list[dict[str, Any]] = field(default_factory=list)
+    #: ``(file name, why)`` of files moved from results/ into quarantine/ first
+    quarantined: list[tuple[str, str]] = field(default_factory=list)
 
 
 def run_sweep(
@@ -700,7 +957,13 @@ def run_sweep(
             cluster node), ``auto``, or None (a Ray instance on this machine for this sweep).
         progress: a tqdm bar on stderr (runs done / total, ETA).
 
-    A KeyboardInterrupt stops the workers and propagates; finished rows stay stored.
+    A KeyboardInterrupt stops the workers and propagates; finished rows stay stored. A
+    store belongs to one sweep file (its ``sweep.toml``): the same file (the same TOML data)
+    resumes, another one is refused with a RuntimeError before anything runs, since the
+    report would pool both files' runs. ``sweep.toml`` is written once the backend is up (a
+    Ray address that fails touches nothing). Files of ``results/`` that are no valid row
+    are moved into ``quarantine/`` (said on stderr) and their runs redone. A row that cannot
+    be written (a full disk) stops the sweep with an OSError; the stored rows are intact.
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
@@ -711,13 +974,34 @@ def run_sweep(
     if backend == "ray" and address is not None:
         check_ray_address(address)
     store_ = Store(store)
-    with store_.lock():
+    _check_same_sweep(store_, sweep)  # before the backend: a refusal costs nothing
+    done = store_.finished()
+    with contextlib.ExitStack() as stack:
+        ray_up = False
+        if backend == "ray" and any(run.run_id not in done for run in sweep.runs):
+            stack.enter_context(_ray_session(address))  # the backend up, then the store
+            ray_up = True
+        stack.enter_context(store_.lock())
+        _check_same_sweep(store_, sweep)  # again, now that no other sweep can write it
+        moved = store_.quarantine()
+        if moved:
+            from tqdm import tqdm
+
+            tqdm.write(
+                f"rlbasics: moved {len(moved)} files that are not valid rows from "
+                f"{store_.results} into {store_.quarantined} (their runs are redone):\n"
+                + "\n".join(f"  {name}: {why}" for name, why in moved),
+                file=sys.stderr,
+            )
         _write_durably(store_.root / "sweep.toml", sweep.text)
         done = store_.finished()
         todo = [run for run in sweep.runs if run.run_id not in done]
         outcome = Outcome(store_.root, len(sweep.runs), len(sweep.runs) - len(todo))
+        outcome.quarantined = moved
         if not todo:
             return outcome
+        if backend == "ray" and not ray_up:  # rows went missing since the first look
+            stack.enter_context(_ray_session(address))
         bar = _bar(outcome, progress)
 
         def finished(row: dict[str, Any]) -> None:
@@ -734,10 +1018,32 @@ def run_sweep(
             if backend == "local":
                 _run_local(todo, workers or os.cpu_count() or 1, finished)
             else:
-                _run_ray(todo, address, finished)
+                _run_ray(todo, finished)
         finally:
             bar.close()
     return outcome
+
+
+def _check_same_sweep(store: Store, sweep: Sweep) -> None:
+    """Refuse to run ``sweep`` into a store that holds another sweep file's runs."""
+    path = store.root / "sweep.toml"
+    try:
+        old = path.read_bytes()
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OSError(exc.errno, f"cannot read {path}: {exc.strerror}") from None
+    try:
+        same = tomllib.loads(old.decode("utf-8")) == tomllib.loads(sweep.text)
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError):
+        same = old == sweep.text.encode()
+    if not same:
+        raise RuntimeError(
+            f"{store.root} is the store of another sweep file: its sweep.toml differs from "
+            f"{sweep.source} (the report would pool the runs of both). Give this file its "
+            f"own store with --out DIR; or, to add its runs to this store on purpose (runs "
+            f"both files name are reused), first rename {path} (e.g. to sweep.old.toml)"
+        )
 
 
 def _bar(outcome: Outcome, progress: bool) -> Any:
@@ -783,7 +1089,29 @@ def _pool_round(
     """Run configs popped from the end of ``queue`` in one pool until the queue is empty
     (returns []) or the pool breaks (returns the runs that were in flight)."""
     context = multiprocessing.get_context("spawn")  # no fork of a process holding threads
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=context)
+    # the workers' lifeline: only this process holds its write end, so its death (kill -9,
+    # the OOM killer) is an EOF in every worker, which then exits (_watch_driver)
+    lifeline, held = context.Pipe(duplex=False)
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(queue)),
+        mp_context=context,
+        initializer=_watch_driver,
+        initargs=(lifeline, os.getpid()),
+    )
+    try:
+        return _pool_loop(pool, queue, workers, finished, task)
+    finally:
+        held.close()  # workers a broken pool left behind exit now
+        lifeline.close()
+
+
+def _pool_loop(
+    pool: ProcessPoolExecutor,
+    queue: list[RunConfig],
+    workers: int,
+    finished: Callable[[dict[str, Any]], None],
+    task: Callable[[dict[str, Any]], dict[str, Any]],
+) -> list[RunConfig]:
     running: dict[Future, RunConfig] = {}
     broken: list[RunConfig] = []
     try:
@@ -808,6 +1136,36 @@ def _pool_round(
         raise
     pool.shutdown()
     return []
+
+
+#: Linux's prctl option: a signal for this process when the thread that made it exits.
+_PR_SET_PDEATHSIG = 1
+
+
+def _watch_driver(lifeline: Any, driver: int) -> None:
+    """A pool worker's initializer: exit at once when the driver (the sweep's process,
+    ``driver``) dies, however it dies — ``kill -9`` and the OOM killer included, which run
+    no cleanup in the driver. Two watches: on Linux the kernel sends SIGKILL when the
+    driver's thread that spawned the worker exits (``prctl(PR_SET_PDEATHSIG)``; the pool
+    spawns from the thread that submits, which outlives the pool); everywhere (macOS too)
+    a daemon thread blocks on ``lifeline``, a pipe whose write end only the driver holds,
+    and exits the worker when it reads EOF. A worker's exit then closes its copy of the
+    resource tracker's pipe, so the tracker, which exits when no process holds it, follows."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):  # no libc prctl: the pipe still watches
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != driver:  # died before the watch was set
+        os._exit(1)
+
+    def watch() -> None:
+        with contextlib.suppress(EOFError, OSError):
+            lifeline.recv()  # nothing is ever sent: this returns at EOF only
+        os._exit(1)
+
+    threading.Thread(target=watch, name="rlbasics-driver-watch", daemon=True).start()
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
@@ -846,13 +1204,9 @@ def check_ray_address(address: str, timeout: float = 5.0) -> None:
         ) from None
 
 
-def _run_ray(
-    todo: list[RunConfig], address: str | None, finished: Callable[[dict[str, Any]], None]
-) -> None:
-    """One Ray task per run (1 CPU each), results taken as they finish. The cluster's
-    nodes need rlbasics with its ``baselines`` extra installed (each row records the
-    version that ran it): shipping the code with ``runtime_env`` py_modules breaks Ray
-    Client's per-job server (ray-project/ray#31622; seen here with Ray 2.61)."""
+@contextlib.contextmanager
+def _ray_session(address: str | None) -> Iterator[None]:
+    """``ray.init(address)`` for the block, then ``ray.shutdown()``."""
     try:
         import ray
     except ImportError as exc:
@@ -872,24 +1226,35 @@ def _run_ray(
                 raise
             print(f"rlbasics: Ray Client connection failed, retrying ({exc})", file=sys.stderr)
     try:
-        task = ray.remote(num_cpus=1)(run_one)
-        pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}
-        refs = list(pending)
-        try:
-            while refs:
-                # whatever has finished within a second: one wait per batch, not per run
-                ready, refs = ray.wait(refs, num_returns=len(refs), timeout=1.0)
-                for ref in ready:
-                    cfg = pending.pop(ref)
-                    try:
-                        row = ray.get(ref)
-                    except ray.exceptions.RayError as exc:  # the task, not the run, failed
-                        row = _failed(cfg, f"Ray: {type(exc).__name__}: {exc}")
-                    finished(row)
-        except BaseException:
-            for ref in pending:
-                with contextlib.suppress(Exception):
-                    ray.cancel(ref, force=True)
-            raise
+        yield
     finally:
         ray.shutdown()
+
+
+def _run_ray(todo: list[RunConfig], finished: Callable[[dict[str, Any]], None]) -> None:
+    """One Ray task per run (1 CPU each), results taken as they finish, in the session of
+    :func:`_ray_session`. The cluster's nodes need rlbasics with its ``baselines`` extra
+    installed (each row records the version that ran it): shipping the code with
+    ``runtime_env`` py_modules breaks Ray Client's per-job server (ray-project/ray#31622;
+    seen here with Ray 2.61)."""
+    import ray
+
+    task = ray.remote(num_cpus=1)(run_one)
+    pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}
+    refs = list(pending)
+    try:
+        while refs:
+            # whatever has finished within a second: one wait per batch, not per run
+            ready, refs = ray.wait(refs, num_returns=len(refs), timeout=1.0)
+            for ref in ready:
+                cfg = pending.pop(ref)
+                try:
+                    row = ray.get(ref)
+                except ray.exceptions.RayError as exc:  # the task, not the run, failed
+                    row = _failed(cfg, f"Ray: {type(exc).__name__}: {exc}")
+                finished(row)
+    except BaseException:
+        for ref in pending:
+            with contextlib.suppress(Exception):
+                ray.cancel(ref, force=True)
+        raise

@@ -12,6 +12,7 @@ import pytest
 from scipy.stats import trim_mean
 
 from baselines.report import (
+    MIN_REPS,
     format_summary,
     iqm,
     iqm_interval,
@@ -19,7 +20,7 @@ from baselines.report import (
     summarize,
     write_report,
 )
-from baselines.sweep import Store
+from baselines.sweep import RunConfig, Store
 
 #: Five seeds' scores; enumerating all 5^5 resamples gives the exact bootstrap distribution.
 SCORES = [0.2, 0.5, 0.6, 0.9, 1.0]
@@ -165,16 +166,55 @@ def test_learning_curves_are_the_iqm_at_every_step():
     np.testing.assert_allclose(b.bands["score"][0], [0.0, 0.5, 1.0], atol=1e-12)
 
 
+def stored(row: dict) -> dict:
+    """A row of :func:`_table` as a valid store row (:meth:`Store.problem`): its run id the
+    digest of a config with its env, algo and seed, and compare's other keys."""
+    row = {k: v for k, v in row.items() if not (isinstance(v, float) and np.isnan(v))}
+    cfg = RunConfig(row["env_id"], row["algo"], int(row["seed"]), hyperparams={"v": row["variant"]})
+    row.update(run_id=cfg.run_id, config=cfg.to_dict(), seed=int(row["seed"]))
+    if row["status"] == "ok":
+        row.update(timesteps=100, policy_agreement=1.0, value_error_mean=0.0,
+                   policy_value_gap_max=0.0, wall_seconds=0.1)  # fmt: skip
+    assert Store.problem(f"{cfg.run_id}.json", row) is None
+    return row
+
+
 def test_write_report_from_a_store(tmp_path):
     store = Store(tmp_path / "s")
-    for row in _table().to_dict("records"):
-        store.write({k: v for k, v in row.items() if not (isinstance(v, float) and np.isnan(v))})
+    rows = [stored(row) for row in _table().to_dict("records")]
+    for row in rows:
+        store.write(row)
     report = write_report(tmp_path / "s", reps=2_000)
     names = sorted(p.name for p in report.files)
     assert names == ["curves.png", "scores.png", "summary.csv", "summary.txt"]
     assert all(p.stat().st_size > 0 for p in report.files)
-    assert "1 failed runs:\n  a9: ValueError: boom" in report.text
+    (failed,) = [r["run_id"] for r in rows if r["status"] == "failed"]
+    assert f"1 failed runs:\n  {failed}: ValueError: boom" in report.text
+    assert "skipped" not in report.text and report.skipped == ()
     csv = pd.read_csv(report.out / "summary.csv")
     assert list(csv["runs"]) == [8, 5]
-    with pytest.raises(ValueError, match="reps must be a positive integer"):
-        write_report(tmp_path / "s", reps=0)
+
+
+@pytest.mark.parametrize("reps", [0, 1, MIN_REPS - 1, 2.5e3, "1000"])
+def test_too_few_resamples_are_refused(tmp_path, reps):
+    """``--reps 1`` printed a "95% CI" of one resample, which need not contain the IQM
+    (``0.8739 [0.7853, 0.7853]``): below MIN_REPS (5 resamples in each 2.5% tail) every
+    interval is refused, with the reason."""
+    store = Store(tmp_path / "s")
+    for row in _table().to_dict("records"):
+        store.write(stored(row))
+    expected = rf"reps must be an integer >= {MIN_REPS}, got .*: a 95% percentile interval"
+    with pytest.raises(ValueError, match=expected):
+        write_report(tmp_path / "s", reps=reps)
+    with pytest.raises(ValueError, match=expected):
+        iqm_interval(SCORES, reps=reps)
+
+
+def test_at_the_fewest_resamples_the_interval_contains_the_iqm():
+    assert MIN_REPS == 200
+    rng = np.random.default_rng(0)
+    for n in range(2, 12):
+        for _ in range(20):
+            scores = rng.standard_gamma(0.5, size=n)  # skewed, as scores near an optimum
+            point, low, high = iqm_interval(scores, reps=MIN_REPS, seed=int(rng.integers(99)))
+            assert low <= point <= high, (scores, point, low, high)

@@ -100,7 +100,7 @@ def test_seeds_as_a_list_and_repeated_runs_once():
         ('algos = ["ppo"]', 'algos = ["sarsa"]', 15, "sarsa is a tabular learner"),
         ("seeds = 2", "sedes = 2", 2, "unknown key 'sedes' in the top level; valid: name"),
         ("timesteps = 2048", "timestep = 2048", 16, "unknown key 'timestep' in [[grid]] number 2"),
-        ("seeds = 2", "seeds = 0", 2, "seeds must be a count >= 1"),
+        ("seeds = 2", "seeds = 0", 2, "seeds must be a count in 1..4294967296 (seeds 0..n-1)"),
         ("timesteps = 2048", "timesteps = -3", 16, "timesteps must be a positive integer"),
         ("alpha = [0.1, 0.5]", "n_timesteps = 5", 11, "set the budget with timesteps"),
         ('name = "demo"', 'name = "../up"', 1, "name must be a folder name"),

@@ -1,0 +1,403 @@
+"""Faults and hostile input for sweeps and their store (issue 16): a killed driver leaves no
+process behind; a bad, empty, non-UTF-8 or copied row file is named, skipped and redone,
+never deleted; every value of a sweep file goes through the CLI's checker; a sweep's size is
+checked before memory is spent; a store belongs to one sweep file; a full disk stops the
+sweep with its rows intact. Each test failed before the fix it pins."""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import types
+from pathlib import Path
+
+import pytest
+
+from baselines.report import write_report
+from baselines.sweep import MAX_RUNS, Store, SweepError, load_sweep, parse_sweep, run_sweep
+
+#: Two quick runs (about a second each): the store the tests below damage.
+TWO = """\
+seeds = 2
+envs = ["RLBasics/GridWorld-v0"]
+algos = ["q-learning"]
+timesteps = 2000
+"""
+
+
+@pytest.fixture(scope="module")
+def base_store(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("base") / "store"
+    run_sweep(parse_sweep(TWO), root, workers=1, progress=False)
+    return root
+
+
+@pytest.fixture
+def store(base_store: Path, tmp_path: Path) -> Path:
+    root = tmp_path / "store"
+    shutil.copytree(base_store, root)
+    return root
+
+
+def _ids(sweep_text: str = TWO) -> list[str]:
+    return sorted(r.run_id for r in parse_sweep(sweep_text).runs)
+
+
+def _report(store: Path):
+    return write_report(store, reps=200, plots=False)
+
+
+# ---------------------------------------------------------------------------- bad rows
+def _not_its_digest(row: dict) -> dict:
+    return {**row, "config": {**row["config"], "seed": 5}}  # edited: the id is not its digest
+
+
+BAD_ROWS = {
+    "null": (b"null\n", "not a row: a JSON null, not an object"),
+    "non-utf8": (b'{"run_id": "\xff\xfe"}', "not UTF-8 text (byte 0xff at position 12)"),
+    "empty": (b"", "empty"),
+    "truncated": (b'{"run_id": "GridWorld-v0.q-learning.seed0.', "not JSON (Unterminated string"),
+    "list": (b"[1, 2]", "not a row: a JSON list, not an object"),
+    "missing-keys": (b'{"run_id": "x", "status": "ok"}', "missing keys: variant, config, env_id"),
+    "bad-status": (lambda r: {**r, "status": "done"}, "status must be 'ok' or 'failed'"),
+    "bad-type": (lambda r: {**r, "seed": "0"}, "seed must be a JSON integer, got '0'"),
+    "metric-type": (lambda r: {**r, "normalized_score": "high"}, "normalized_score must be a"),
+    "not-its-digest": (_not_its_digest, "is not its config's"),
+    "other-run": (lambda r: {**r, "seed": 1}, "seed 1 is not its config's (0)"),
+}
+
+
+def _damage(path: Path, how) -> None:
+    if callable(how):
+        path.write_text(json.dumps(how(json.loads(path.read_text()))))
+    else:
+        path.write_bytes(how)
+
+
+@pytest.mark.parametrize("kind", list(BAD_ROWS))
+def test_a_bad_row_file_is_named_and_skipped_by_the_report(store, kind):
+    """Before: null and a list gave AttributeError/KeyError, non-UTF-8 UnicodeDecodeError,
+    a row without keys an AttributeError, and empty or truncated files were left out
+    without a word."""
+    how, why = BAD_ROWS[kind]
+    victim = store / "results" / f"{_ids()[0]}.json"
+    _damage(victim, how)
+    rows, skipped = Store(store).scan()
+    assert list(rows) == _ids()[1:]
+    assert [name for name, _ in skipped] == [victim.name]
+    assert why in skipped[0][1], skipped
+    report = _report(store)
+    assert report.summary["runs"].tolist() == [1]  # the bad file is not counted
+    assert f"skipped 1 files of {store / 'results'} that are not valid rows" in report.text
+    (line,) = [x for x in report.text.splitlines() if x.startswith(f"  {victim.name}: ")]
+    assert why in line
+    assert report.skipped == tuple(skipped)
+
+
+def test_the_sweep_moves_bad_files_aside_and_redoes_their_runs(store, capsys):
+    """Before: the resume died of the first bad file (AttributeError, UnicodeDecodeError);
+    a truncated row was silently redone and the bad file overwritten."""
+    first, second = (store / "results" / f"{i}.json" for i in _ids())
+    _damage(first, b"null\n")
+    _damage(second, b"\xff\xfe")
+    junk = store / "results" / ".x.json.123.tmp"  # what a killed write leaves
+    junk.write_text('{"run_')
+    (store / "quarantine").mkdir()
+    (store / "quarantine" / first.name).write_text("an older one")  # never overwritten
+    outcome = run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert (outcome.skipped, len(outcome.ok)) == (0, 2)
+    assert sorted(name for name, _ in outcome.quarantined) == sorted(
+        [first.name, second.name, junk.name]
+    )
+    assert "moved 3 files that are not valid rows" in capsys.readouterr().err
+    assert sorted(p.name for p in (store / "results").iterdir()) == [first.name, second.name]
+    assert Store(store).scan()[1] == []  # every file a valid row again, once each
+    quarantine = store / "quarantine"
+    assert (quarantine / first.name).read_text() == "an older one"
+    assert (quarantine / f"{first.name}.1").read_bytes() == b"null\n"  # kept, byte for byte
+    assert (quarantine / second.name).read_bytes() == b"\xff\xfe"
+    assert (quarantine / junk.name).read_text() == '{"run_'
+    log = (quarantine / "README.txt").read_text()
+    assert f"results/{second.name} -> quarantine/{second.name}: not UTF-8 text" in log
+    assert _report(store).summary["runs"].tolist() == [2]
+
+
+def test_dry_run_and_load_results_do_not_move_anything(store):
+    victim = store / "results" / f"{_ids()[0]}.json"
+    victim.write_text("null")
+    assert Store(store).finished() == set(_ids()[1:])
+    assert victim.read_text() == "null" and not (store / "quarantine").exists()
+
+
+# ---------------------------------------------------------------------------- copies
+def test_a_copied_row_is_counted_once_and_named(store):
+    """Before: ``cp X.json "X (copy).json"`` made the report count 3 runs for 2 seeds."""
+    original = store / "results" / f"{_ids()[0]}.json"
+    copy = original.with_name(f"{original.stem} (copy).json")
+    shutil.copy(original, copy)
+    report = _report(store)
+    assert report.summary["runs"].tolist() == [2]
+    assert f"  {copy.name}: a copy of {original.name} (counted once, as {original.name})" in (
+        report.text
+    )
+    # a copy that differs: the file the sweep wrote (named by the run id) is the one counted
+    row = json.loads(original.read_text())
+    copy.write_text(json.dumps({**row, "normalized_score": -5.0}))
+    report = _report(store)
+    assert report.summary["runs"].tolist() == [2]
+    assert "but differs from it: only" in dict(report.skipped)[copy.name]
+    assert report.summary["score_iqm"].iloc[0] > -5.0 / 2  # the copy's score is not in it
+    # the next sweep moves the copy aside and redoes nothing
+    outcome = run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert (outcome.skipped, outcome.ok) == (2, [])
+    assert [name for name, _ in outcome.quarantined] == [copy.name]
+    assert (store / "quarantine" / copy.name).exists()
+
+
+def test_a_copy_of_a_missing_row_is_not_counted_and_the_run_redone(store):
+    original = store / "results" / f"{_ids()[0]}.json"
+    original.rename(original.with_name("renamed.json"))
+    rows, skipped = Store(store).scan()
+    assert list(rows) == _ids()[1:]
+    assert "under another name" in dict(skipped)["renamed.json"]
+
+
+# ---------------------------------------------------------------------------- the file
+@pytest.mark.parametrize(
+    ("old", "new", "line", "message"),
+    [
+        # before: accepted, a second variant "timesteps=1000.0" (the CLI refuses 1e3)
+        ("timesteps = 2000", "timesteps = 1e3", 4, "must be a positive integer, got 1000.0"),
+        ("timesteps = 2000", "timesteps = [2000,\n  3e3]", 4, "positive integer, got 3000.0"),
+        ("timesteps = 2000", "timesteps = true", 4, "timesteps must be a positive integer, got T"),
+        ("timesteps = 2000", "eval_freq = 100.0", 4, "eval_freq must be a positive integer, got 1"),
+        ("timesteps = 2000", "tasks = 2.0", 4, "tasks must be a positive integer, got 2.0"),
+        # before: accepted, then failed in the learners (SB3 takes seeds < 2**32)
+        ("seeds = 2", "seeds = [0, 4294967296]", 1, "seeds must be an integer in 0..4294967295"),
+        ("seeds = 2", "seeds = [0,\n  -1]", 2, "seeds must be an integer in 0..4294967295, got -1"),
+        ("seeds = 2", "seeds = [1.0]", 1, "seeds must be an integer in 0..4294967295, got 1.0"),
+        ("seeds = 2", "seeds = 2.0", 1, "seeds must be a count in 1..4294967296 (seeds 0..n-1)"),
+        ("seeds = 2", "seeds = []", 1, "or a non-empty list of seeds in 0..4294967295, got []"),
+    ],
+)  # fmt: skip
+def test_every_number_of_the_file_goes_through_the_clis_checker(old, new, line, message):
+    assert old in TWO
+    with pytest.raises(SweepError) as info:
+        parse_sweep(TWO.replace(old, new), source="s.toml")
+    assert str(info.value).startswith(f"s.toml:{line}: "), info.value
+    assert message in str(info.value)
+
+
+def test_a_sweep_file_that_is_not_utf8_is_refused_with_its_line(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_bytes(TWO.encode() + b"# caf\xe9\n")
+    with pytest.raises(SweepError, match=r"s.toml:5: not UTF-8 text .* byte 0xe9 at position 88"):
+        load_sweep(path)
+
+
+def test_a_huge_sweep_is_refused_before_memory_is_spent():
+    """Before: ``seeds = 1000000000`` filled 24 GB in planning until the kernel killed it;
+    now the count comes from the grid's sizes, before any list."""
+    text = TWO.replace("seeds = 2", "seeds = 1000000000")
+    start = time.perf_counter()
+    with pytest.raises(SweepError) as info:
+        parse_sweep(text, source="s.toml")
+    assert time.perf_counter() - start < 1.0
+    message = str(info.value)
+    assert message.startswith("s.toml:1: the sweep names 1,000,000,000 runs")
+    assert f"more than MAX_RUNS = {MAX_RUNS:,} per sweep file" in message
+    assert "split it into several sweep files" in message and "RLBASICS_MAX_RUNS" in message
+
+
+def test_the_limit_counts_every_grid_and_is_raised_by_the_environment(monkeypatch):
+    """Before: ``seeds = 100000`` planned 400,000 runs without a word (in 44 s)."""
+    assert MAX_RUNS == 100_000
+    text = (
+        'seeds = 25001\nenvs = ["RLBasics/GridWorld-v0", "RLBasics/RecyclingRobot-v0"]\n'
+        'algos = ["q-learning", "sarsa"]\n'
+    )
+    with pytest.raises(SweepError, match=r"^s.toml:1: the sweep names 100,004 runs"):
+        parse_sweep(text, source="s.toml")
+    monkeypatch.setenv("RLBASICS_MAX_RUNS", "12")
+    two_grids = TWO.replace("seeds = 2", "seeds = 3") + (
+        '[[grid]]\nenvs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\n'
+        "[grid.hyperparams.q-learning]\nalpha = [0.1, 0.2, 0.3]\n"
+    )  # 0 + 3 alphas x 3 seeds = 9 runs: accepted
+    assert len(parse_sweep(two_grids).runs) == 9
+    monkeypatch.setenv("RLBASICS_MAX_RUNS", "8")
+    with pytest.raises(SweepError, match=r"names 9 runs .* more than MAX_RUNS = 8"):
+        parse_sweep(two_grids)
+    monkeypatch.setenv("RLBASICS_MAX_RUNS", "many")
+    with pytest.raises(ValueError, match="RLBASICS_MAX_RUNS must be a positive integer"):
+        parse_sweep(TWO)
+
+
+# ---------------------------------------------------------------------------- sweep.toml
+def test_another_sweep_file_is_refused_and_the_same_one_resumes(store):
+    """Before: another file silently replaced the store's sweep.toml and pooled its runs."""
+    other = parse_sweep(TWO.replace("seeds = 2", "seeds = 3"), source="other.toml")
+    with pytest.raises(RuntimeError) as info:
+        run_sweep(other, store, workers=1, progress=False)
+    message = str(info.value)
+    assert f"{store} is the store of another sweep file: its sweep.toml differs from " in message
+    assert "other.toml" in message and "--out DIR" in message and "rename" in message
+    assert (store / "sweep.toml").read_text() == TWO
+    assert sorted(p.stem for p in (store / "results").iterdir()) == _ids()  # nothing ran
+    # the same file, reformatted and commented, is the same sweep: it resumes
+    same = parse_sweep("# again\n" + TWO.replace(" = ", "="), source="again.toml")
+    outcome = run_sweep(same, store, workers=1, progress=False)
+    assert (outcome.skipped, outcome.ok) == (2, [])
+    # moved aside as the message says, the other file runs into the store
+    (store / "sweep.toml").rename(store / "sweep.old.toml")
+    outcome = run_sweep(other, store, workers=1, progress=False)
+    assert (outcome.skipped, len(outcome.ok)) == (2, 1)
+
+
+def _no_ray_cluster(monkeypatch) -> None:
+    """Ray's own answer to ``--address auto`` with no cluster (Ray not imported: fast)."""
+
+    def init(address=None, **kwargs):
+        raise ConnectionError("Could not find any running Ray instance. Please specify the one")
+
+    fake = types.SimpleNamespace(init=init, shutdown=lambda: None)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+
+
+def test_a_failing_ray_address_touches_nothing(store, tmp_path, monkeypatch):
+    """Before: ``--address auto`` with no cluster wrote the new sweep.toml (and made the
+    store's folder) before Ray said there was none."""
+    _no_ray_cluster(monkeypatch)
+    fresh = tmp_path / "fresh"
+    with pytest.raises(ConnectionError, match="Could not find any running Ray instance"):
+        run_sweep(parse_sweep(TWO), fresh, backend="ray", address="auto", progress=False)
+    assert not fresh.exists()
+    (store / "results" / f"{_ids()[0]}.json").unlink()  # one run to do
+    before = {p: p.read_bytes() for p in store.rglob("*") if p.is_file()}
+    with pytest.raises(ConnectionError):
+        run_sweep(parse_sweep(TWO), store, backend="ray", address="auto", progress=False)
+    assert {p: p.read_bytes() for p in store.rglob("*") if p.is_file()} == before
+
+
+# ---------------------------------------------------------------------------- full disk
+def test_a_full_disk_stops_the_sweep_with_its_rows_intact(tmp_path, monkeypatch):
+    """No small tmpfs can be mounted here: the disk fills (ENOSPC) at the fsync of the
+    second row, with its temporary file half written."""
+    text = TWO.replace("seeds = 2", "seeds = 3")
+    store = tmp_path / "store"
+    results = store / "results"
+    real_fsync, calls = os.fsync, []
+
+    def fsync(fd: int) -> None:
+        if list(results.glob(".*.tmp")):  # a row's temporary file is being written
+            calls.append(fd)
+            if len(calls) == 2:
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    with pytest.raises(OSError) as info:
+        run_sweep(parse_sweep(text), store, workers=1, progress=False)
+    assert info.value.errno == errno.ENOSPC
+    assert "cannot store the row of GridWorld-v0.q-learning.seed" in str(info.value)
+    assert "No space left on device; the sweep stopped; the rows stored before are intact" in (
+        str(info.value)
+    )
+    assert "run the same command again" in str(info.value)
+    names = [p.name for p in results.iterdir()]
+    assert len(names) == 1 and not names[0].startswith(".")  # no partial row left
+    (kept,) = Store(store).rows()
+    monkeypatch.setattr(os, "fsync", real_fsync)
+    outcome = run_sweep(parse_sweep(text), store, workers=1, progress=False)
+    assert (outcome.skipped, len(outcome.ok)) == (1, 2)
+    assert sorted(p.stem for p in results.iterdir()) == _ids(text)
+    assert Store(store).scan()[0][kept["run_id"]] == kept  # untouched
+
+
+# ---------------------------------------------------------------------------- kill -9
+def _children(pid: int) -> list[int]:
+    out: list[int] = []
+    try:
+        for task in os.listdir(f"/proc/{pid}/task"):
+            out += map(int, Path(f"/proc/{pid}/task/{task}/children").read_text().split())
+    except OSError:
+        pass
+    return out
+
+
+def _descendants(pid: int) -> list[int]:
+    found, stack = [], [pid]
+    while stack:
+        for child in _children(stack.pop()):
+            found.append(child)
+            stack.append(child)
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state not in ("Z", "X")  # a zombie has exited; whoever adopted it reaps it
+
+
+#: Two runs of a few seconds each, both in flight on two workers.
+SLOW = """\
+seeds = 2
+envs = ["RLBasics/GridWorld-v0"]
+algos = ["q-learning"]
+timesteps = 40000
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not Path(f"/proc/self/task/{os.getpid()}/children").exists(),
+    reason="needs Linux's /proc/PID/task/TID/children to find the workers",
+)
+def test_kill_9_of_the_driver_leaves_no_process_and_the_sweep_resumes(tmp_path):
+    """Before: after ``kill -9`` of the sweep alone, its 2 workers and the resource tracker
+    lived on (PPID 1), 3 of 3 still alive 15 s later. Now all are gone within ~0.1 s."""
+    file = tmp_path / "slow.toml"
+    file.write_text(SLOW)
+    store = tmp_path / "store"
+    argv = [sys.executable, "-m", "rl_envs.cli", "sweep", str(file), "--out", str(store),
+            "--workers", "2", "--no-progress"]  # fmt: skip
+    log = (tmp_path / "out.txt").open("w")  # not a pipe: surviving workers would hold it
+    proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 60
+    family: list[int] = []
+    try:
+        # two workers with a run each, and the resource tracker
+        while len(_descendants(proc.pid)) < 3:
+            assert proc.poll() is None, (tmp_path / "out.txt").read_text()
+            assert time.monotonic() < deadline, "no workers started"
+            time.sleep(0.05)
+        time.sleep(1.0)  # into their runs
+        family = _descendants(proc.pid)
+        assert len(family) == 3 and proc.poll() is None
+        assert not list((store / "results").glob("*.json"))  # both runs in flight
+        proc.kill()
+        proc.wait()
+        killed = time.monotonic()
+        while any(map(_alive, family)) and time.monotonic() - killed < 10:
+            time.sleep(0.02)
+        left = [pid for pid in family if _alive(pid)]
+        assert left == [], f"alive {time.monotonic() - killed:.1f} s after kill -9: {left}"
+    finally:
+        for pid in [*family, *_descendants(proc.pid), proc.pid]:
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+        log.close()
+    again = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert "2 runs: 0 finished before, 2 run now (2 ok, 0 failed)" in again.stdout
+    assert sorted(p.name for p in (store / "results").iterdir()) == [
+        f"{i}.json" for i in _ids(SLOW)
+    ]

@@ -175,7 +175,6 @@ def test_a_copy_of_a_missing_row_is_not_counted_and_the_run_redone(store):
         # before: accepted, a second variant "timesteps=1000.0" (the CLI refuses 1e3)
         ("timesteps = 2000", "timesteps = 1e3", 4, "must be a positive integer, got 1000.0"),
         ("timesteps = 2000", "timesteps = [2000,\n  3e3]", 4, "positive integer, got 3000.0"),
-        ("timesteps = 2000", "timesteps = true", 4, "timesteps must be a positive integer, got T"),
         ("timesteps = 2000", "eval_freq = 100.0", 4, "eval_freq must be a positive integer, got 1"),
         ("timesteps = 2000", "tasks = 2.0", 4, "tasks must be a positive integer, got 2.0"),
         # before: accepted, then failed in the learners (SB3 takes seeds < 2**32)

@@ -41,7 +41,7 @@ from baselines.truth import (
     optimal_since,
     truth_for,
 )
-from rl_envs.checks import check_choice, check_gamma, check_int, check_real, check_seed
+from rl_envs.checks import check_bool, check_choice, check_gamma, check_int, check_real, check_seed
 from rl_envs.envs.bandit import KArmedBanditEnv
 from rl_envs.envs.base import TabularEnv
 from rl_envs.envs.linear_quadratic import LinearQuadraticEnv
@@ -564,10 +564,6 @@ def _train_freq(name: str, value: Any) -> None:
         ) from None
 
 
-def _flag(name: str, value: Any) -> bool:
-    return check_choice(name, value, (True, False))
-
-
 def _gamma(name: str, value: Any) -> float:
     return check_gamma(value, name)
 
@@ -609,10 +605,10 @@ _SB3_CHECKS: dict[str, Callable[[str, Any], Any]] = {
     "gradient_steps": functools.partial(check_int, low=-1),
     "sde_sample_freq": functools.partial(check_int, low=-1),
     "train_freq": _train_freq,
-    "normalize_advantage": _flag,
-    "use_sde": _flag,
-    "use_rms_prop": _flag,
-    "optimize_memory_usage": _flag,
+    "normalize_advantage": check_bool,
+    "use_sde": check_bool,
+    "use_rms_prop": check_bool,
+    "optimize_memory_usage": check_bool,
     "policy": functools.partial(
         check_choice, allowed=("MlpPolicy", "CnnPolicy", "MultiInputPolicy")
     ),

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import SEED_MAX, check_choice, check_int, check_real, check_seed
+from rl_envs.checks import SEED_MAX, check_bool, check_int, check_real, check_seed
 from rl_envs.envs.base import check_range
 from rl_envs.lq_system import LQSystem
 from rl_envs.solvers.lq import lq_best_stationary, lq_evaluate, lq_solve
@@ -147,11 +147,6 @@ def _positive_int(name: str, value: int) -> int:
     return check_int(name, value, low=1)
 
 
-def _flag(name: str, value: bool) -> bool:
-    """A switch: True or False only (``"no"`` is not False, and 1 is not True)."""
-    return check_choice(name, value, (True, False))
-
-
 def _theta0(theta0: ArrayLike) -> NDArray[np.float64]:
     """The starting (θ1, θ2): two finite numbers (not strings, not booleans)."""
     try:
@@ -227,8 +222,9 @@ def reinforce(
     n = _positive_int("n_trajectories", n_trajectories)
     alpha = check_range("alpha", alpha, 0.0, math.inf, open_low=True)
     std = check_range("policy_std", policy_std, 0.0, math.inf, open_low=True)
-    reward_to_go, baseline = _flag("reward_to_go", reward_to_go), _flag("baseline", baseline)
-    normalize, seed = _flag("normalize", normalize), check_seed("seed", seed)
+    reward_to_go = check_bool("reward_to_go", reward_to_go)
+    baseline = check_bool("baseline", baseline)
+    normalize, seed = check_bool("normalize", normalize), check_seed("seed", seed)
     _positive_int("iterations", iterations)
     horizon, theta0 = _positive_int("horizon", horizon), _theta0(theta0)
     rng = np.random.default_rng(seed)
@@ -283,8 +279,8 @@ def simple_es(
     system = system or LQSystem()
     n = _positive_int("population", population)
     mirrored, fitness_shaping = (
-        _flag("mirrored", mirrored),
-        _flag("fitness_shaping", fitness_shaping),
+        check_bool("mirrored", mirrored),
+        check_bool("fitness_shaping", fitness_shaping),
     )
     seed = check_seed("seed", seed)
     _positive_int("iterations", iterations)

@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from baselines.truth import Learned
-from rl_envs.checks import check_choice, check_gamma, check_int
+from rl_envs.checks import check_bool, check_gamma, check_int
 from rl_envs.envs.base import check_range
 
 #: Called with (steps taken, what the learner knows now) every ``eval_freq`` steps, at step
@@ -133,11 +133,6 @@ class _Schedule:
 
 def _positive(name: str, value: int) -> int:
     return check_int(name, value, low=1)
-
-
-def _flag(name: str, value: bool) -> bool:
-    """A switch: True or False only (``"no"`` is not False, and 1 is not True)."""
-    return check_choice(name, value, (True, False))
 
 
 class _Run:
@@ -302,7 +297,7 @@ def mc_prediction(
     constant-α update ``V(S_t) ← V(S_t) + α (G_t − V(S_t))``.
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
-    first_visit = _flag("first_visit", first_visit)
+    first_visit = check_bool("first_visit", first_visit)
     pi = _policy(run, policy)
     if alpha is not None:
         alpha = check_range("alpha", alpha, 0.0, 1.0, open_low=True)
@@ -362,8 +357,8 @@ def mc_control(
     control: episodes start as the env starts them and follow ε-greedy in ``Q``.
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
-    exploring_starts = _flag("exploring_starts", exploring_starts)
-    first_visit = _flag("first_visit", first_visit)
+    exploring_starts = check_bool("exploring_starts", exploring_starts)
+    first_visit = check_bool("first_visit", first_visit)
     tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
     epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
     starts = None

@@ -21,6 +21,7 @@ import numpy as np
 
 __all__ = [
     "SEED_MAX",
+    "check_bool",
     "check_choice",
     "check_gamma",
     "check_int",
@@ -123,6 +124,11 @@ def _interval(low: float, high: float, low_open: bool, high_open: bool) -> str:
 def check_gamma(value: Any, name: str = "gamma") -> float:
     """A discount factor: a number in ``[0, 1]``."""
     return check_real(name, value, low=0.0, high=1.0)
+
+
+def check_bool(name: str, value: Any) -> bool:
+    """A switch: ``True`` or ``False`` only (``"no"`` is not False, and ``1`` is not True)."""
+    return bool(check_choice(name, value, (True, False)))
 
 
 def check_choice(name: str, value: Any, allowed: Iterable[Any]) -> Any:

@@ -475,6 +475,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         raise SystemExit(f"rlbasics: {_line(exc)}") from None
     if args.json:
         print(report.summary.to_json(orient="records", indent=2))
+        for name, why in report.skipped:  # never silent: stdout stays pure JSON
+            print(f"rlbasics: skipped {name}: {why}", file=sys.stderr)
         return 0
     print(report.text)
     print(f"\nwrote {report.out}/: {', '.join(p.name for p in report.files)}")

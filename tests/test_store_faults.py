@@ -100,6 +100,19 @@ def test_a_bad_row_file_is_named_and_skipped_by_the_report(store, kind):
     assert report.skipped == tuple(skipped)
 
 
+def test_report_json_names_a_skipped_file_on_stderr(store, tmp_path, capsys):
+    """Before: ``report --json`` printed the summary only, so a skipped file went unsaid."""
+    from rl_envs.cli import main
+
+    victim = store / "results" / f"{_ids()[0]}.json"
+    _damage(victim, b"null\n")
+    assert main(["report", str(store), "--json", "--reps", "200", "--no-plots",
+                 "--out", str(tmp_path / "r")]) == 0  # fmt: skip
+    out, err = capsys.readouterr()
+    assert [row["runs"] for row in json.loads(out)] == [1]  # stdout: pure JSON, 1 run counted
+    assert f"rlbasics: skipped {victim.name}: not a row: a JSON null" in err
+
+
 def test_the_sweep_moves_bad_files_aside_and_redoes_their_runs(store, capsys):
     """Before: the resume died of the first bad file (AttributeError, UnicodeDecodeError);
     a truncated row was silently redone and the bad file overwritten."""

@@ -89,8 +89,8 @@ class TabularEnv(gym.Env[int, int]):
         )
         self._tables = tables
         self._rows: list | None = None  # Python-list rows, built on the first step
-        self._terminal = model.terminal
-        self._masks = model.action_mask
+        self._terminal = np.asarray(model.terminal)  # a plain read-only view: fast to index
+        self._masks = np.asarray(model.action_mask)
         self._masked = bool((~model.action_mask).any())
         self._init_states = tables.init_states
         self._init_cdf = tables.init_cdf

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_int, check_real, check_seed
+from rl_envs.checks import check_bool, check_int, check_real, check_seed, check_size
 from rl_envs.envs.base import check_range
 
 #: Methods ``run_testbed`` knows, and their parameters (defaults in ``_METHOD_DEFAULTS``).
@@ -248,6 +248,19 @@ class _GradientBandit:
         self.H.reshape(-1)[flat] += step
 
 
+#: :func:`run_testbed` refuses, before allocating, a testbed estimated (by
+#: :func:`testbed_bytes`) above this many bytes: 4 GiB, about 4·10^8 run-steps (the book's
+#: 2,000 x 1,000 needs 19 MB). Pass ``max_bytes=`` to go past it.
+MAX_TESTBED_BYTES = 4 * 2**30
+
+
+def testbed_bytes(runs: int, steps: int, k: int, *, record_pulls: bool = False) -> int:
+    """An upper estimate of :func:`run_testbed`'s peak memory: the (steps, runs) rewards
+    and optimal flags (and pulls), and about eight (k, runs) tables (values, counts, the
+    tasks' q*, and one step's temporaries)."""
+    return steps * runs * (9 + 8 * record_pulls) + 64 * k * runs + 128 * runs
+
+
 def run_testbed(
     method: str,
     runs: int = 2000,
@@ -257,6 +270,7 @@ def run_testbed(
     q_star: ArrayLike | None = None,
     window: int | None = None,
     record_pulls: bool = False,
+    max_bytes: int | None = MAX_TESTBED_BYTES,
     **kwargs: Any,
 ) -> TestbedResult:
     """Run ``method`` on ``runs`` independent bandit tasks for ``steps`` pulls each.
@@ -295,7 +309,9 @@ def run_testbed(
     run's ``run_window_reward`` and ``run_window_optimal`` average over, so that a late-steps
     average gets its standard error from the independent runs. ``record_pulls=True`` also
     returns every pull's arm and reward, (steps, runs) each; by default the result holds only
-    (steps,) and (runs,) arrays and the (runs, k) ``q_star``.
+    (steps,) and (runs,) arrays and the (runs, k) ``q_star``. A testbed estimated above
+    ``max_bytes`` (default :data:`MAX_TESTBED_BYTES`; None: no bound) is refused before
+    anything is allocated.
 
     Per step the agent stream gives, in this order: ε-greedy ``random(runs)`` (explore?),
     ``random(runs)`` (tie-break), ``integers(0, k, runs)`` (exploring arm); UCB
@@ -306,6 +322,14 @@ def run_testbed(
     p, env = _params(method, kwargs)
     runs, steps = check_int("runs", runs, low=1), check_int("steps", steps, low=1)
     seed, k = check_seed("seed", seed), env["k"]
+    record_pulls = check_bool("record_pulls", record_pulls)
+    check_size(
+        f"a testbed of {runs:,} runs x {steps:,} steps x {k} arms",
+        testbed_bytes(runs, steps, k, record_pulls=record_pulls),
+        max_bytes,
+        way_past="use fewer runs or steps (the book: 2,000 x 1,000), or pass run_testbed "
+        "a larger max_bytes= (None: no bound)",
+    )
     if window is None:
         window = max(1, steps // 10)
     integer = isinstance(window, int | np.integer) and not isinstance(window, bool)
@@ -481,6 +505,12 @@ def reproduce_figure(
     runs, steps = check_int("runs", runs, low=1), check_int("steps", steps, low=1)
     seed = check_seed("seed", seed)  # before any testbed runs
     spec = FIGURES[number]
+    check_size(
+        f"Figure {number}'s testbeds of {runs:,} runs x {steps:,} steps",
+        testbed_bytes(runs, steps, int(spec.env.get("k", 10))),
+        MAX_TESTBED_BYTES,
+        way_past="use fewer --runs or --steps (the book: 2,000 x 1,000)",
+    )
     jobs: list[tuple[str, float | None, str, dict[str, Any]]] = [
         (c.label, None, c.method, c.params) for c in spec.curves
     ]

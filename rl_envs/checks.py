@@ -27,6 +27,7 @@ __all__ = [
     "check_int",
     "check_real",
     "check_seed",
+    "check_size",
 ]
 
 #: The largest seed every consumer takes (NumPy's legacy ``np.random.seed``, which SB3 calls,
@@ -119,6 +120,20 @@ def _interval(low: float, high: float, low_open: bool, high_open: bool) -> str:
     if math.isinf(low):
         return f" {'<' if high_open else '<='} {high:g}"
     return f" in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+
+def check_size(what: str, nbytes: int, max_bytes: int | None, *, way_past: str) -> None:
+    """Refuse, before any memory is spent, a job estimated to need ``nbytes`` when that is
+    more than ``max_bytes`` (None: no bound). The message gives the estimate, the bound and
+    ``way_past``: how to go past it (a smaller job, or a larger ``max_bytes``)."""
+    if max_bytes is None:
+        return
+    max_bytes = check_int("max_bytes", max_bytes, low=1)
+    if nbytes > max_bytes:
+        raise ValueError(
+            f"{what} would need about {nbytes / 2**30:,.2f} GiB of memory, more than "
+            f"max_bytes={max_bytes:,} ({max_bytes / 2**30:.2f} GiB): {way_past}"
+        )
 
 
 def check_gamma(value: Any, name: str = "gamma") -> float:

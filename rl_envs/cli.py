@@ -255,9 +255,12 @@ def cmd_bandit(args: argparse.Namespace) -> int:
         )
         return bar.update
 
-    data = reproduce_figure(
-        args.figure, runs=args.runs, steps=args.steps, seed=args.seed, progress=progress
-    )
+    try:
+        data = reproduce_figure(
+            args.figure, runs=args.runs, steps=args.steps, seed=args.seed, progress=progress
+        )
+    except ValueError as exc:
+        raise SystemExit(f"rlbasics: {_line(exc)}") from None
     if bar is not None:
         bar.close()
     png, js = out / f"figure-{args.figure}.png", out / f"figure-{args.figure}.json"

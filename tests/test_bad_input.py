@@ -393,3 +393,40 @@ def test_a_yaml_number_read_as_a_string_says_so(tmp_path, algo, text, match):
         plan_run("RLBasics/GridWorld-v0", algo=algo, hyperparams=conf)
     with pytest.raises(ValueError, match=r"got '.*'$"):  # not from a YAML file: no hint
         plan_run("RLBasics/GridWorld-v0", algo=algo, hyperparams=dict([text.split(": ")]))
+
+
+# ---------------------------------------------------------------------------- sizes
+def test_a_testbed_too_big_for_the_machine_is_refused_before_memory_is_spent():
+    """Before: 10^8 runs started allocating a (1000, 10^8) reward table (~900 GB)."""
+    import tracemalloc
+
+    from baselines.bandits import MAX_TESTBED_BYTES, run_testbed, testbed_bytes
+
+    assert testbed_bytes(2000, 1000, 10) < 20 * 2**20  # the book's testbed: 19.5 MB
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match=r"100,000,000 runs x 1,000 steps x 10 arms would "
+                           r"need about 909.72 GiB .* max_bytes=4,294,967,296"):  # fmt: skip
+            run_testbed("epsilon-greedy", runs=10**8, epsilon=0.1)
+        assert tracemalloc.get_traced_memory()[1] < 2**20  # nothing big was allocated
+    finally:
+        tracemalloc.stop()
+    # the bound is the documented one and can be lowered or raised
+    assert testbed_bytes(10**8, 1000, 10) > MAX_TESTBED_BYTES
+    with pytest.raises(ValueError, match="max_bytes=1,000"):
+        run_testbed("ucb", runs=10, steps=10, max_bytes=1000)
+    assert run_testbed("ucb", runs=10, steps=10, max_bytes=None).average_reward.shape == (10,)
+
+
+def test_the_bandit_command_refuses_a_testbed_too_big_in_one_line(capsys):
+    from rl_envs.cli import main
+
+    with pytest.raises(SystemExit, match=r"^rlbasics: Figure 2.2's testbeds of 100,000,000 runs"
+                       r" x 1,000 steps would need about 909.72 GiB"):  # fmt: skip
+        main(["bandit", "--figure", "2.2", "--runs", "100000000", "--no-progress"])
+
+
+def test_a_bandit_with_too_many_arms_is_refused():
+    """Before: k = 10**12 asked numpy for 7.28 TiB (MemoryError)."""
+    with pytest.raises(ValueError, match=r"k must be an integer in 2..1000000, got 10{12}"):
+        gym.make("RLBasics/KArmedBandit-v0", k=10**12)

@@ -18,6 +18,11 @@ def _check_std(name: str, value: float) -> float:
     return check_real(name, value, low=0.0)
 
 
+#: The most arms a bandit takes (its arrays then take 8 MB each; ``k = 10**12`` would
+#: have asked for terabytes).
+MAX_ARMS = 10**6
+
+
 class KArmedBanditEnv(gym.Env[int, int]):
     """A k-armed bandit whose true action values are redrawn at every reset.
 
@@ -83,7 +88,7 @@ class KArmedBanditEnv(gym.Env[int, int]):
         q_star: Sequence[float] | None = None,
         render_mode: str | None = None,
     ) -> None:
-        self.k = check_int("k", k, low=2)
+        self.k = check_int("k", k, low=2, high=MAX_ARMS)
         steps = check_int("steps", steps, low=1)
         check_render_mode(render_mode, self.metadata)
         self.q_mean = check_reward("q_mean", q_mean)

@@ -31,7 +31,7 @@ import pytest
         ("RLBasics/TicTacToe-v0", {"gamma": "1"}, ValueError, "gamma must be a finite number"),
         ("RLBasics/RobotRoom-v0", {"step_reward": True}, ValueError, "step_reward must be a"),
         ("RLBasics/KArmedBandit-v0", {"steps": True}, ValueError, "steps must be a positive"),
-        ("RLBasics/KArmedBandit-v0", {"k": 10.0}, ValueError, "k must be an integer >= 2"),
+        ("RLBasics/KArmedBandit-v0", {"k": 10.0}, ValueError, "k must be an integer in 2..1000000"),
         ("RLBasics/KArmedBandit-v0", {"q_std": "1"}, ValueError, "q_std must be a finite number"),
         (
             "RLBasics/KArmedBandit-v0",

@@ -62,8 +62,8 @@ def test_random_walk_moves_every_arm_by_walk_std():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"k": 1}, "k must be an integer >= 2"),
-        ({"k": 2.5}, "k must be an integer >= 2"),
+        ({"k": 1}, "k must be an integer in 2..1000000"),
+        ({"k": 2.5}, "k must be an integer in 2..1000000"),
         ({"q_std": -1}, "q_std must be a finite number >= 0"),
         ({"reward_std": -0.1}, "reward_std must be a finite number >= 0"),
         ({"walk_std": float("nan")}, "walk_std must be a finite number"),

@@ -132,7 +132,7 @@ def check_size(what: str, nbytes: int, max_bytes: int | None, *, way_past: str) 
     if nbytes > max_bytes:
         raise ValueError(
             f"{what} would need about {nbytes / 2**30:,.2f} GiB of memory, more than "
-            f"max_bytes={max_bytes:,} ({max_bytes / 2**30:.2f} GiB): {way_past}"
+            f"its bound of {max_bytes:,} bytes ({max_bytes / 2**30:.2f} GiB): {way_past}"
         )
 
 

@@ -28,6 +28,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from rl_envs.checks import check_int, check_size
 from rl_envs.envs.bandit import KArmedBanditEnv
 from rl_envs.envs.base import TabularEnv
 from rl_envs.envs.cliff_room import CliffRoomEnv
@@ -47,6 +48,15 @@ __all__ = [
     "ThreeStateMDPVectorEnv",
     "TicTacToeVectorEnv",
 ]
+
+
+#: A vector env refuses, before allocating, more copies than fit in this many bytes (4 GiB:
+#: about 1.3 million copies of a tabular env, each holding a block of random numbers and
+#: its own generator); raise it to go past.
+MAX_VECTOR_BYTES = 4 * 2**30
+#: Per copy, besides its block of random numbers: its generator and its state arrays
+#: (measured: 3.2 kB a copy of GridWorld after reset, of which 2 kB is the block).
+COPY_OVERHEAD_BYTES = 1200
 
 
 class _Streams:
@@ -176,8 +186,14 @@ class _BatchedEnv(VectorEnv, abc.ABC):
         draw: Callable[[np.random.Generator, int], NDArray],
         most_per_call: int = 1,
     ) -> None:
-        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        num_envs = check_int("num_envs", num_envs, low=1)
+        block = max(256, 2 * most_per_call)
+        check_size(  # before any per-copy array or generator exists
+            f"{num_envs:,} copies",
+            num_envs * (8 * block + COPY_OVERHEAD_BYTES),
+            MAX_VECTOR_BYTES,
+            way_past="use fewer copies (num_envs), or raise rl_envs.vector.MAX_VECTOR_BYTES",
+        )
         if max_episode_steps is not None and (
             int(max_episode_steps) != max_episode_steps or max_episode_steps < 1
         ):
@@ -201,7 +217,7 @@ class _BatchedEnv(VectorEnv, abc.ABC):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         # a block holds at least the most numbers one call takes (a bandit reset takes k)
-        self.streams = _Streams(self.num_envs, draw, block=max(256, 2 * most_per_call))
+        self.streams = _Streams(self.num_envs, draw, block=block)
         self.elapsed = np.zeros(self.num_envs, np.int64)
         self.needs_reset = np.zeros(self.num_envs, bool)  # NEXT_STEP: reset on the next step
         self.done = np.ones(self.num_envs, bool)  # DISABLED: must be reset before a step

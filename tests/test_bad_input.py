@@ -406,14 +406,14 @@ def test_a_testbed_too_big_for_the_machine_is_refused_before_memory_is_spent():
     tracemalloc.start()
     try:
         with pytest.raises(ValueError, match=r"100,000,000 runs x 1,000 steps x 10 arms would "
-                           r"need about 909.72 GiB .* max_bytes=4,294,967,296"):  # fmt: skip
+                           r"need about 909.72 GiB .* bound of 4,294,967,296 bytes"):  # fmt: skip
             run_testbed("epsilon-greedy", runs=10**8, epsilon=0.1)
         assert tracemalloc.get_traced_memory()[1] < 2**20  # nothing big was allocated
     finally:
         tracemalloc.stop()
     # the bound is the documented one and can be lowered or raised
     assert testbed_bytes(10**8, 1000, 10) > MAX_TESTBED_BYTES
-    with pytest.raises(ValueError, match="max_bytes=1,000"):
+    with pytest.raises(ValueError, match="bound of 1,000 bytes"):
         run_testbed("ucb", runs=10, steps=10, max_bytes=1000)
     assert run_testbed("ucb", runs=10, steps=10, max_bytes=None).average_reward.shape == (10,)
 
@@ -430,3 +430,17 @@ def test_a_bandit_with_too_many_arms_is_refused():
     """Before: k = 10**12 asked numpy for 7.28 TiB (MemoryError)."""
     with pytest.raises(ValueError, match=r"k must be an integer in 2..1000000, got 10{12}"):
         gym.make("RLBasics/KArmedBandit-v0", k=10**12)
+
+
+def test_a_vector_env_too_big_for_the_machine_is_refused_before_memory_is_spent():
+    """Before: num_envs=10**9 was killed by the kernel's OOM killer (24 GB resident)."""
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match=r"^1,000,000,000 copies would need about 3,024.94 "
+                           r"GiB .* raise rl_envs.vector.MAX_VECTOR_BYTES"):  # fmt: skip
+            gym.make_vec("RLBasics/GridWorld-v0", 10**9, vectorization_mode="vector_entry_point")
+        assert tracemalloc.get_traced_memory()[1] < 64 * 2**20
+    finally:
+        tracemalloc.stop()

@@ -240,8 +240,12 @@ def test_bad_system(kwargs, match):
     [
         (lambda: lq_solve(SYSTEM), "give a horizon"),
         (lambda: lq_solve(SYSTEM, gamma=1.0), "gamma = 1 without a horizon"),
-        (lambda: lq_solve(SYSTEM, gamma=1.5), r"gamma must be in \[0, 1\]"),
-        (lambda: lq_solve(SYSTEM, horizon=0), "horizon must be a positive integer"),
+        (lambda: lq_solve(SYSTEM, gamma=1.5), r"gamma must be a finite number in \[0, 1\]"),
+        (lambda: lq_solve(SYSTEM, gamma="0.9"), r"gamma must be a finite number in \[0, 1\]"),
+        (lambda: lq_solve(SYSTEM, horizon=0), r"horizon must be an integer in 1..10000000"),
+        # before: 10^9 asked numpy for 14.9 GiB, then a Python loop of 10^9 steps
+        (lambda: lq_solve(SYSTEM, horizon=10**9), r"in 1..10000000, got 1000000000"),
+        (lambda: lq_evaluate(SYSTEM, [0, 0], horizon=10**9), r"in 1..10000000, got 1000000000"),
         (lambda: lq_evaluate(SYSTEM, [1.0], horizon=5), r"theta must have shape \(2,\)"),
         (lambda: lq_evaluate(SYSTEM, np.zeros((4, 2)), horizon=5), r"\(5, 2\)"),
         (lambda: lq_evaluate(SYSTEM, [np.nan, 0], horizon=5), "theta must be finite"),

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rl_envs.checks import check_gamma, check_int
 from rl_envs.lq_system import LQSystem
 
 __all__ = ["LQSolution", "lq_best_stationary", "lq_evaluate", "lq_solve"]
@@ -73,18 +74,20 @@ class LQSolution:
         return theta[0] * np.asarray(x, dtype=np.float64) + theta[1]
 
 
+#: The longest finite horizon the solvers take: its (T, 2) gains and (T + 1, 3) values take
+#: 400 MB and the backward recursion (a Python loop) about 10 s; the deck's horizon is 100.
+#: A longer one is refused before anything is allocated.
+MAX_HORIZON = 10**7
+
+
 def _check(horizon: int | None, gamma: float | None) -> tuple[int | None, float]:
-    if horizon is not None and (
-        isinstance(horizon, bool) or int(horizon) != horizon or horizon < 1
-    ):
-        raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
+    if horizon is not None:
+        horizon = check_int("horizon", horizon, low=1, high=MAX_HORIZON)
     if gamma is None:
         if horizon is None:
             raise ValueError("give a horizon (finite-horizon problem) or gamma < 1 (discounted)")
         return int(horizon), 1.0
-    gamma = float(gamma)
-    if not 0.0 <= gamma <= 1.0:
-        raise ValueError(f"gamma must be in [0, 1], got {gamma}")
+    gamma = check_gamma(gamma)
     if horizon is None and gamma >= 1.0:
         raise ValueError(
             "gamma = 1 without a horizon has no finite value (the noise costs forever); "

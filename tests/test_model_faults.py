@@ -198,6 +198,39 @@ def test_solutions_layouts_and_absorption_results_are_read_only_too():
             arr.shape = (arr.size,)
 
 
+def test_results_stay_read_only_through_pickle_and_deepcopy():
+    """Before: a pickled or deep-copied Solution, GridLayout or LQSolution came back with
+    ordinary, writable arrays (the dataclass copied them one by one)."""
+    import copy
+
+    from rl_envs.lq_system import LQSystem
+    from rl_envs.solvers.lq import lq_solve
+
+    sol = policy_iteration(SPARSE, gamma=1.0)
+    objects = {
+        "Solution": (sol, ("V", "Q", "policy")),
+        "GridLayout": (GridLayout.parse(cliff(6), allowed=".#SGR"), ("state_of", "cells")),
+        "Absorption": (absorbing_chain(SPARSE, sol.policy), ("steps", "probabilities")),
+        "LQSolution": (lq_solve(LQSystem(), horizon=5), ("gains", "value")),
+        "an env's layout": (gym.make("RLBasics/CliffRoom-v0").unwrapped, ("layout",)),
+    }
+    for what, (obj, names) in objects.items():
+        for how in (lambda o: pickle.loads(pickle.dumps(o)), copy.deepcopy):
+            twin = how(obj)
+            for name in names:
+                arr = getattr(twin, name)
+                arrays = [arr.state_of, arr.cells] if isinstance(arr, GridLayout) else [arr]
+                for a in arrays:
+                    with pytest.raises(ValueError, match=r"read-only"):
+                        a.flat[0] = 1
+                    with pytest.raises(ValueError, match="cannot set WRITEABLE flag"):
+                        a.setflags(write=True)
+                np.testing.assert_array_equal(
+                    arrays[0], getattr(obj, name).state_of if what == "an env's layout"
+                    else getattr(obj, name), err_msg=what,
+                )  # fmt: skip
+
+
 def test_the_envs_sampling_tables_still_cache_on_the_frozen_model():
     env = gym.make("RLBasics/CliffRoom-v0").unwrapped
     env.reset(seed=0)

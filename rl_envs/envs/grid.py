@@ -138,6 +138,13 @@ class GridLayout:
             chars=readonly(grid[open_]),
         )
 
+    def __post_init__(self) -> None:
+        for name in ("state_of", "cells", "chars"):  # shared if already read-only
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+
+    def __reduce__(self) -> tuple:  # pickle and deepcopy rebuild it read-only, via __init__
+        return (self.__class__, (self.desc, self.state_of, self.cells, self.chars))
+
     @property
     def shape(self) -> tuple[int, int]:
         return self.state_of.shape  # type: ignore[return-value]

@@ -45,6 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.checks import check_gamma, check_int
 from rl_envs.lq_system import LQSystem
+from rl_envs.model import readonly
 
 __all__ = ["LQSolution", "lq_best_stationary", "lq_evaluate", "lq_solve"]
 
@@ -67,6 +68,14 @@ class LQSolution:
     expected_return: float
     horizon: int | None
     gamma: float
+
+    def __post_init__(self) -> None:
+        for name in ("gains", "value"):  # read-only for good (see rl_envs.model.readonly)
+            object.__setattr__(self, name, readonly(getattr(self, name), np.float64))
+
+    def __reduce__(self) -> tuple:  # pickle and deepcopy rebuild it read-only, via __init__
+        fields = (self.gains, self.value, self.expected_return, self.horizon, self.gamma)
+        return (self.__class__, fields)
 
     def action(self, x: ArrayLike, t: int = 0) -> NDArray[np.float64]:
         """u*(x) at step ``t`` (ignored for a discounted solution)."""

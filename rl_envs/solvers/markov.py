@@ -47,6 +47,9 @@ class Absorption:
         for name in ("steps", "probabilities", "terminal_states"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
 
+    def __reduce__(self) -> tuple:  # pickle and deepcopy rebuild it read-only, via __init__
+        return (self.__class__, (self.steps, self.probabilities, self.terminal_states))
+
 
 def absorbing_chain(model: TabularModel, policy: ArrayLike | None = None) -> Absorption:
     """Expected steps to absorption and absorption probabilities of ``model`` under ``policy``.

@@ -124,6 +124,9 @@ class Solution:
         for name in ("V", "Q", "policy"):  # read-only for good (see rl_envs.model.readonly)
             object.__setattr__(self, name, readonly(getattr(self, name)))
 
+    def __reduce__(self) -> tuple:  # pickle and deepcopy rebuild it read-only, via __init__
+        return (self.__class__, (self.V, self.Q, self.policy, self.iterations, self.gamma))
+
     @property
     def optimal_actions(self) -> NDArray[np.bool_]:
         """``(S, A)`` bool: every action within :data:`TIE_ATOL` of the best."""

@@ -25,7 +25,7 @@ learner (td0, mc) has no policy: its score is blank and its error is ``max |V̂ 
 The rows are the store's valid rows (:meth:`~baselines.sweep.Store.problem`): every other
 file of ``results/`` is skipped, named with the reason in the report's text, and not
 counted; a copy of a row under another name is counted once. An interval needs at least
-:data:`MIN_REPS` bootstrap resamples.
+:data:`MIN_REPS` bootstrap resamples, and at most :data:`MAX_REPS`.
 """
 
 from __future__ import annotations
@@ -51,6 +51,12 @@ CONFIDENCE = 0.95
 #: and need not contain the IQM). Efron & Tibshirani (1993, ch. 19) advise 1000 or more;
 #: the default is 10,000.
 MIN_REPS = round(5 / ((1 - CONFIDENCE) / 2))
+#: The most bootstrap resamples of an interval, refused above before any memory is spent:
+#: arch keeps every resample's statistic (8 bytes each, per metric and evaluation step), and
+#: each resample is a Python call, so 10^6 resamples already take seconds per group, while
+#: the percentiles of a 95% interval are stable to about 1% of its width from 10^4 on.
+#: (``--reps 10**10`` was a numpy MemoryError; ``10**8`` ran for minutes.)
+MAX_REPS = 10**6
 
 
 def iqm(scores: Any, axis: int | None = None) -> Any:
@@ -91,13 +97,15 @@ def bootstrap(scores: np.ndarray, statistic: Any, *, reps: int, seed: int) -> tu
 
 
 def check_reps(reps: Any) -> int:
-    """``reps`` if it is an integer >= :data:`MIN_REPS`, else a ValueError saying why."""
+    """``reps`` if it is an integer in :data:`MIN_REPS` .. :data:`MAX_REPS`, else a
+    ValueError saying why."""
     try:
-        return check_int("reps", reps, low=MIN_REPS)
+        return check_int("reps", reps, low=MIN_REPS, high=MAX_REPS)
     except ValueError as exc:
         raise ValueError(
             f"{exc}: a 95% percentile interval needs at least {MIN_REPS} bootstrap resamples "
-            "(5 in each 2.5% tail)"
+            f"(5 in each 2.5% tail), and more than {MAX_REPS:,} cost memory and minutes for "
+            "no visible change"
         ) from None
 
 

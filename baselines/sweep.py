@@ -246,15 +246,18 @@ def _known_keys(
 
 
 def max_runs() -> int:
-    """:data:`MAX_RUNS`, or the environment variable ``RLBASICS_MAX_RUNS`` if set."""
+    """:data:`MAX_RUNS`, or the environment variable ``RLBASICS_MAX_RUNS`` if set (a
+    :class:`SweepError` if it is no positive integer)."""
     text = os.environ.get("RLBASICS_MAX_RUNS")
     if text is None:
         return MAX_RUNS
     try:
-        number = int(text)
+        return check_int("RLBASICS_MAX_RUNS", int(text), low=1)
     except ValueError:
-        number = text
-    return check_int("RLBASICS_MAX_RUNS", number, low=1)
+        raise SweepError(
+            f"the environment variable RLBASICS_MAX_RUNS must be a positive integer (the most "
+            f"runs of one sweep file), got {text!r}"
+        ) from None
 
 
 def _expand(
@@ -760,9 +763,9 @@ class Store:
             if name.startswith(".") and name.endswith(".tmp"):
                 skipped.append((name, "a temporary file of a write that did not finish"))
                 continue
-            if not name.endswith(".json") or not path.is_file():
+            if not self.movable(name) or not path.is_file():
                 kind = "a directory" if path.is_dir() else "not a row file"
-                skipped.append((name, f"{kind} (rows are files <run_id>.json)"))
+                skipped.append((name, f"{kind}, ignored (rows are files <run_id>.json)"))
                 continue
             try:
                 data = path.read_bytes()
@@ -812,12 +815,24 @@ class Store:
         """Run ids with a valid "ok" row."""
         return {r["run_id"] for r in self.rows() if r["status"] == "ok"}
 
-    def quarantine(self) -> list[tuple[str, str]]:
-        """Move every entry of ``results/`` that is not a valid row into ``quarantine/``
-        (a name already there gets a ``.1``, ``.2``... suffix; nothing is deleted), note
-        why in ``quarantine/README.txt``, and return ``(file name, why)`` of each. Call it
-        with the store locked: a temporary is then a killed sweep's, not a live write."""
-        _, skipped = self.scan()
+    def movable(self, name: str) -> bool:
+        """Whether an entry of ``results/`` named ``name`` is the sweep's to move into
+        quarantine when it is no valid row: a file named ``*.json`` or a temporary of the
+        sweep's own writes (``.*.tmp``). Anything else (``.DS_Store``, ``notes.txt``, a
+        folder) is not a row file: the report names it as ignored and nothing moves it."""
+        path = self.results / name
+        named = name.endswith(".json") or (name.startswith(".") and name.endswith(".tmp"))
+        return named and path.is_file()
+
+    def quarantine(self, entries: list[tuple[str, str]] | None = None) -> list[tuple[str, str]]:
+        """Move ``entries`` (``(file name, why)``; default: every :meth:`movable` file of
+        ``results/`` that is not a valid row) into ``quarantine/`` (a name already there
+        gets a ``.1``, ``.2``... suffix; nothing is deleted), note why in
+        ``quarantine/README.txt``, and return them. Call it with the store locked: a
+        temporary is then a killed sweep's, not a live write."""
+        if entries is None:
+            entries = [(n, why) for n, why in self.scan()[1] if self.movable(n)]
+        skipped = list(entries)
         if not skipped:
             return []
         self.quarantined.mkdir(parents=True, exist_ok=True)
@@ -974,16 +989,20 @@ def run_sweep(
     if backend == "ray" and address is not None:
         check_ray_address(address)
     store_ = Store(store)
-    _check_same_sweep(store_, sweep)  # before the backend: a refusal costs nothing
-    done = store_.finished()
+    plan_sweep(sweep, store_)  # before the backend: a refusal costs nothing
     with contextlib.ExitStack() as stack:
         ray_up = False
-        if backend == "ray" and any(run.run_id not in done for run in sweep.runs):
+        if backend == "ray" and plan_sweep(sweep, store_).todo:
             stack.enter_context(_ray_session(address))  # the backend up, then the store
             ray_up = True
-        stack.enter_context(store_.lock())
-        _check_same_sweep(store_, sweep)  # again, now that no other sweep can write it
-        moved = store_.quarantine()
+        try:
+            stack.enter_context(store_.lock())
+        except OSError as exc:
+            raise OSError(
+                exc.errno, f"cannot make the store {store_.root} (--out): {exc.strerror or exc}"
+            ) from None
+        plan = plan_sweep(sweep, store_)  # again, now that no other sweep can write it
+        moved = store_.quarantine(plan.move)
         if moved:
             from tqdm import tqdm
 
@@ -993,9 +1012,8 @@ def run_sweep(
                 + "\n".join(f"  {name}: {why}" for name, why in moved),
                 file=sys.stderr,
             )
-        _write_durably(store_.root / "sweep.toml", sweep.text)
-        done = store_.finished()
-        todo = [run for run in sweep.runs if run.run_id not in done]
+        _write_sweep_file(store_, sweep, plan)
+        todo = plan.todo
         outcome = Outcome(store_.root, len(sweep.runs), len(sweep.runs) - len(todo))
         outcome.quarantined = moved
         if not todo:
@@ -1024,26 +1042,89 @@ def run_sweep(
     return outcome
 
 
-def _check_same_sweep(store: Store, sweep: Sweep) -> None:
-    """Refuse to run ``sweep`` into a store that holds another sweep file's runs."""
+@dataclass(frozen=True)
+class Plan:
+    """What :func:`run_sweep` would do in a store now (:func:`plan_sweep`); ``--dry-run``
+    prints it."""
+
+    store: Path
+    #: the runs of the sweep file without a valid "ok" row, in file order
+    todo: list[RunConfig]
+    #: ``(file name, why)`` of the files of results/ the sweep moves into quarantine/
+    move: list[tuple[str, str]]
+    #: ``(name, why)`` of the other entries of results/, which the sweep leaves alone
+    ignored: list[tuple[str, str]]
+    #: the store's sweep.toml is another file whose stored runs this one's include: it is
+    #: kept as ``history`` and this file becomes sweep.toml (None: no change of file)
+    history: Path | None = None
+
+
+def plan_sweep(sweep: Sweep, store: str | Path | Store) -> Plan:
+    """What running ``sweep`` into ``store`` would do, read-only: the one plan that both
+    :func:`run_sweep` and ``rlbasics sweep --dry-run`` follow. A RuntimeError if the store
+    belongs to another sweep file (:func:`_check_same_sweep`), an OSError if it cannot be
+    read."""
+    store_ = store if isinstance(store, Store) else Store(store)
+    rows, skipped = store_.scan()
+    history = _check_same_sweep(store_, sweep, set(rows))
+    done = {run_id for run_id, row in rows.items() if row["status"] == "ok"}
+    return Plan(
+        store=store_.root,
+        todo=[run for run in sweep.runs if run.run_id not in done],
+        move=[(name, why) for name, why in skipped if store_.movable(name)],
+        ignored=[(name, why) for name, why in skipped if not store_.movable(name)],
+        history=history,
+    )
+
+
+def _check_same_sweep(store: Store, sweep: Sweep, stored: set[str]) -> Path | None:
+    """Refuse to run ``sweep`` into a store that holds runs it does not name (``stored``,
+    the run ids of its valid rows) under another sweep file: the report would pool them.
+    The same file (the same TOML data) resumes (None); another file that names every
+    stored run (``seeds = 5`` edited to ``seeds = 10``) returns where the old sweep.toml
+    is to be kept: ``sweep.1.toml``, ``sweep.2.toml``..., the first free name."""
     path = store.root / "sweep.toml"
     try:
         old = path.read_bytes()
     except FileNotFoundError:
-        return
+        return None
     except OSError as exc:
         raise OSError(exc.errno, f"cannot read {path}: {exc.strerror}") from None
     try:
-        same = tomllib.loads(old.decode("utf-8")) == tomllib.loads(sweep.text)
+        same = tomllib.loads(old.decode("utf-8-sig")) == tomllib.loads(sweep.text)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError):
         same = old == sweep.text.encode()
-    if not same:
+    if same:
+        return None
+    dropped = sorted(stored - {run.run_id for run in sweep.runs})
+    if dropped:
         raise RuntimeError(
             f"{store.root} is the store of another sweep file: its sweep.toml differs from "
-            f"{sweep.source} (the report would pool the runs of both). Give this file its "
+            f"{sweep.source}, which does not name {len(dropped)} of its stored runs (e.g. "
+            f"{dropped[0]}; the report would pool the runs of both). Give this file its "
             f"own store with --out DIR; or, to add its runs to this store on purpose (runs "
             f"both files name are reused), first rename {path} (e.g. to sweep.old.toml)"
         )
+    k = 1
+    while (store.root / f"sweep.{k}.toml").exists():
+        k += 1
+    return store.root / f"sweep.{k}.toml"
+
+
+def _write_sweep_file(store: Store, sweep: Sweep, plan: Plan) -> None:
+    """Make ``sweep``'s text the store's sweep.toml, the old one kept as ``plan.history``
+    (never deleted); a failed write (a full disk) is an OSError saying what failed."""
+    path = store.root / "sweep.toml"
+    try:
+        if plan.history is not None:
+            os.replace(path, plan.history)
+        _write_durably(path, sweep.text)
+    except OSError as exc:
+        raise OSError(
+            exc.errno,
+            f"cannot write the store's sweep file {path}: {exc.strerror or exc}; no run has "
+            "started: make room and run the same command again",
+        ) from exc
 
 
 def _bar(outcome: Outcome, progress: bool) -> Any:

@@ -367,8 +367,11 @@ def test_tolerances_that_cannot_give_the_documented_accuracy_are_refused(solve, 
     # GridWorld's largest reward is 10: the bound is 1e-3 * 10 = 0.01 (tol=inf, 10 stopped
     # after one sweep with V(A) = 10 and 39.5 instead of v*(A) = 24.419)
     name = "theta" if solve is SOLVES["policy_evaluation"] else "tol"
-    with pytest.raises(ValueError, match=rf"{name} must be a finite number in \(0, 0.01\]"):
+    with pytest.raises(ValueError, match=rf"{name} must be a finite number in \(0, 0.01\]") as info:
         solve(DENSE, tol)
+    # the reward-scale reason only where it is the reason: a finite number above the bound
+    too_large = type(tol) in (int, float) and np.isfinite(tol) and tol > 0.01
+    assert ("x this model's largest |r(s, a)|, 10" in str(info.value)) == too_large
 
 
 def test_the_largest_tolerance_allowed_keeps_its_guarantee():

@@ -12,6 +12,7 @@ import pytest
 from scipy.stats import trim_mean
 
 from baselines.report import (
+    MAX_REPS,
     MIN_REPS,
     format_summary,
     iqm,
@@ -195,15 +196,18 @@ def test_write_report_from_a_store(tmp_path):
     assert list(csv["runs"]) == [8, 5]
 
 
-@pytest.mark.parametrize("reps", [0, 1, MIN_REPS - 1, 2.5e3, "1000"])
+@pytest.mark.parametrize("reps", [0, 1, MIN_REPS - 1, 2.5e3, "1000", MAX_REPS + 1, 10**10])
 def test_too_few_resamples_are_refused(tmp_path, reps):
     """``--reps 1`` printed a "95% CI" of one resample, which need not contain the IQM
     (``0.8739 [0.7853, 0.7853]``): below MIN_REPS (5 resamples in each 2.5% tail) every
-    interval is refused, with the reason."""
+    interval is refused, with the reason. Above MAX_REPS too: ``--reps 10000000000`` was a
+    numpy _ArrayMemoryError traceback and ``--reps 100000000`` ran for minutes."""
     store = Store(tmp_path / "s")
     for row in _table().to_dict("records"):
         store.write(stored(row))
-    expected = rf"reps must be an integer >= {MIN_REPS}, got .*: a 95% percentile interval"
+    expected = (
+        rf"reps must be an integer in {MIN_REPS}..{MAX_REPS}, got .*: a 95% percentile interval"
+    )
     with pytest.raises(ValueError, match=expected):
         write_report(tmp_path / "s", reps=reps)
     with pytest.raises(ValueError, match=expected):
@@ -218,3 +222,19 @@ def test_at_the_fewest_resamples_the_interval_contains_the_iqm():
             scores = rng.standard_gamma(0.5, size=n)  # skewed, as scores near an optimum
             point, low, high = iqm_interval(scores, reps=MIN_REPS, seed=int(rng.integers(99)))
             assert low <= point <= high, (scores, point, low, high)
+
+
+def test_the_cli_refuses_too_many_resamples_in_one_line(tmp_path, capsys):
+    """Before: ``rlbasics report STORE --reps 10000000000`` died of numpy's
+    _ArrayMemoryError (a traceback) after reading the store."""
+    from rl_envs.cli import main
+
+    store = Store(tmp_path / "s")
+    for row in _table().to_dict("records"):
+        store.write(stored(row))
+    with pytest.raises(SystemExit) as exc:
+        main(["report", str(tmp_path / "s"), "--reps", "10000000000", "--no-plots"])
+    assert str(exc.value).startswith(
+        f"rlbasics: reps must be an integer in {MIN_REPS}..{MAX_REPS}, got 10000000000"
+    )
+    assert not (tmp_path / "s" / "report").exists()  # refused before anything was written

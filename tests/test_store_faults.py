@@ -246,8 +246,28 @@ def test_the_limit_counts_every_grid_and_is_raised_by_the_environment(monkeypatc
     with pytest.raises(SweepError, match=r"names 9 runs .* more than MAX_RUNS = 8"):
         parse_sweep(two_grids)
     monkeypatch.setenv("RLBASICS_MAX_RUNS", "many")
-    with pytest.raises(ValueError, match="RLBASICS_MAX_RUNS must be a positive integer"):
+    with pytest.raises(SweepError, match="RLBASICS_MAX_RUNS must be a positive integer"):
         parse_sweep(TWO)
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-5", "1.5"])
+@pytest.mark.parametrize("dry_run", [True, False])
+def test_a_bad_max_runs_variable_is_one_line(tmp_path, monkeypatch, value, dry_run):
+    """Before: ``RLBASICS_MAX_RUNS=abc rlbasics sweep t.toml --dry-run`` was a traceback
+    (a plain ValueError that cmd_sweep did not catch)."""
+    from rl_envs.cli import main
+
+    file = tmp_path / "t.toml"
+    file.write_text(TWO)
+    monkeypatch.setenv("RLBASICS_MAX_RUNS", value)
+    argv = ["sweep", str(file), "--out", str(tmp_path / "s"), "--no-progress"]
+    with pytest.raises(SystemExit) as exc:
+        main(argv + ["--dry-run"] * dry_run)
+    assert str(exc.value) == (
+        "rlbasics: the environment variable RLBASICS_MAX_RUNS must be a positive integer "
+        f"(the most runs of one sweep file), got {value!r}"
+    )
+    assert not (tmp_path / "s").exists()
 
 
 # ---------------------------------------------------------------------------- sweep.toml

@@ -157,8 +157,9 @@ def _check_tolerance(name: str, value: object, model: TabularModel) -> float:
     try:
         return check_real(name, value, low=0.0, high=high, low_open=True)
     except ValueError as exc:
-        if not np.isfinite(high):
-            raise
+        too_large = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+        if not np.isfinite(high) or not (too_large and np.isfinite(value) and value > high):
+            raise  # not a number, not finite or not positive: the checker's message says it
         raise ValueError(
             f"{exc} (at most {TOL_MAX_FRACTION:g} x this model's largest |r(s, a)|, {scale:g}: "
             "a larger tolerance can stop the sweeps before the values mean anything)"

@@ -576,6 +576,11 @@ _UNIT = functools.partial(check_real, low=0.0, high=1.0)
 _NON_NEGATIVE = functools.partial(check_real, low=0.0)
 _POSITIVE = functools.partial(check_real, low=0.0, low_open=True)
 _COUNT = functools.partial(check_int, low=1)
+#: The largest replay buffer a run takes: SB3 allocates the whole buffer when the agent is
+#: made, at least 24 bytes a transition (observation, next observation, action, reward,
+#: flags), so 10^8 transitions are 2.4–4 GB; a larger ``buffer_size`` is refused before
+#: anything is allocated (``1e12`` asked numpy for 7.28 TiB).
+MAX_BUFFER_SIZE = 10**8
 #: How each SB3 (and rl-zoo3 run) hyperparameter value is checked, before any training:
 #: numbers are never strings or booleans, counts are integers (``1e4`` is not one).
 _SB3_CHECKS: dict[str, Callable[[str, Any], Any]] = {
@@ -593,7 +598,7 @@ _SB3_CHECKS: dict[str, Callable[[str, Any], Any]] = {
     "max_grad_norm": _POSITIVE,
     "rms_prop_eps": _POSITIVE,
     "target_kl": _positive_or_none,
-    "buffer_size": _COUNT,
+    "buffer_size": functools.partial(check_int, low=1, high=MAX_BUFFER_SIZE),
     "batch_size": _COUNT,
     "n_epochs": _COUNT,
     "n_steps": _COUNT,

@@ -80,6 +80,10 @@ def _parse_kwarg(text: str) -> tuple[str, Any]:
         return key, ast.literal_eval(value)
     except (ValueError, SyntaxError):
         return key, value  # a bare word stays a string
+    except (MemoryError, RecursionError):  # e.g. 100,000 nested unary minus signs
+        raise argparse.ArgumentTypeError(
+            f"cannot read the value of {key} ({len(value):,} characters): nested too deeply"
+        ) from None
 
 
 def _make(env_id: str, kwargs: dict[str, Any], gamma: float | None = None) -> TabularEnv:
@@ -99,6 +103,10 @@ def _make(env_id: str, kwargs: dict[str, Any], gamma: float | None = None) -> Ta
         raise SystemExit(f"rlbasics: {env_id}: {_line(exc)}") from None
     except (TypeError, ValueError) as exc:  # an unknown or bad keyword argument
         raise SystemExit(f"rlbasics: {env_id}: {_line(exc)}") from None
+    except LookupError as exc:  # gymnasium's FrozenLake: map_name='9x9' is a KeyError
+        raise SystemExit(
+            f"rlbasics: {env_id}: a keyword argument's value is not one it knows: {exc}"
+        ) from None
     if not isinstance(env, TabularEnv) and isinstance(getattr(env, "P", None), dict):
         if gamma is None:
             raise SystemExit(
@@ -415,14 +423,31 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     except SweepError as exc:
         raise SystemExit(f"rlbasics: {_line(exc)}") from None
     store = Path(args.out) if args.out else DEFAULT_ROOT / sweep.name
-    if args.dry_run:
-        from baselines.sweep import Store
+    if args.dry_run:  # the sweep's own plan: what it would refuse, move, replace and run
+        from baselines.sweep import plan_sweep
 
-        done = Store(store).finished()
+        try:
+            plan = plan_sweep(sweep, store)
+        except (OSError, RuntimeError) as exc:
+            raise SystemExit(f"rlbasics: the sweep would refuse: {_line(exc)}") from None
+        todo = {run.run_id for run in plan.todo}
         for run in sweep.runs:
-            print(f"{'done' if run.run_id in done else 'todo'}  {run.run_id}  {run.variant}")
-        todo = sum(run.run_id not in done for run in sweep.runs)
-        print(f"{len(sweep.runs)} runs, {todo} to do; store {store}")
+            print(f"{'todo' if run.run_id in todo else 'done'}  {run.run_id}  {run.variant}")
+        if plan.move:
+            print(
+                f"would move {len(plan.move)} files to {store / 'quarantine'}/ (not valid rows; "
+                "their runs are redone):"
+            )
+            for name, why in plan.move:
+                print(f"  {name}: {why}")
+        for name, why in plan.ignored:
+            print(f"ignored in {store / 'results'}: {name}: {why}")
+        if plan.history is not None:
+            print(
+                f"would replace {store / 'sweep.toml'} by {args.file} (it names every stored "
+                f"run), the old one kept as {plan.history}"
+            )
+        print(f"{len(sweep.runs)} runs, {len(todo)} to do; store {store}")
         return 0
     start = time.perf_counter()
 

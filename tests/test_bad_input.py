@@ -237,7 +237,7 @@ def test_cma_takes_the_largest_seed():
         ("dqn", {"learning_rate": "abc"}, r"^learning_rate must be a finite number > 0, 'lin_X'"),
         ("dqn", {"learning_rate": "lin_abc"}, r"^learning_rate must be .* got 'lin_abc'"),
         ("dqn", {"learning_rate": 0}, r"^learning_rate must be"),
-        ("dqn", {"buffer_size": 1e4}, r"^buffer_size must be a positive integer, got 10000.0"),
+        ("dqn", {"buffer_size": 1e4}, r"^buffer_size must be an integer in 1..10+, got 10000.0"),
         ("dqn", {"batch_size": "64"}, r"^batch_size must be a positive integer, got '64'"),
         ("dqn", {"exploration_final_eps": 1.5}, r"^exploration_final_eps must be a finite number "
          r"in \[0, 1\]"),
@@ -444,3 +444,12 @@ def test_a_vector_env_too_big_for_the_machine_is_refused_before_memory_is_spent(
         assert tracemalloc.get_traced_memory()[1] < 64 * 2**20
     finally:
         tracemalloc.stop()
+
+
+def test_a_replay_buffer_too_big_for_the_machine_is_refused_before_training():
+    """Before: buffer_size = 10**12 reached SB3, which asked numpy for 7.28 TiB."""
+    from baselines.compare import MAX_BUFFER_SIZE, plan_run
+
+    with pytest.raises(ValueError, match=r"buffer_size must be an integer in 1..100000000"):
+        plan_run("RLBasics/GridWorld-v0", algo="dqn", hyperparams={"buffer_size": 10**12})
+    assert MAX_BUFFER_SIZE == 10**8

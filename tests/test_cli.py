@@ -187,6 +187,11 @@ def error_line(capsys, argv):
          r"FrozenLake-v1 has no textbook gamma: give one \(--gamma G"),
         (["figure", "18-9", "--env", "RLBasics/KArmedBandit-v0", "--no-dqn"], 1,
          "figure 18-9 needs a tabular env .*; RLBasics/KArmedBandit-v0 is a KArmedBanditEnv$"),
+        # found in review (before: KeyError, MemoryError from ast.literal_eval tracebacks)
+        (["solve", "FrozenLake-v1", "--gamma", "0.9", "-k", "map_name=9x9"], 1,
+         "FrozenLake-v1: a keyword argument's value is not one it knows: '9x9'$"),
+        (["solve", "RLBasics/GridWorld-v0", "-k", "desc=" + "-" * 100_000 + "1"], 2,
+         r"-k/--kwarg: cannot read the value of desc \(100,001 characters\): nested too deeply$"),
     ],
 )  # fmt: skip
 def test_bad_input_is_one_line_naming_the_argument(capsys, tmp_path, argv, code, match):

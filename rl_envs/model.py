@@ -37,7 +37,10 @@ class ReadOnlyArray(np.ndarray):
     ``base`` arrays) can write it; and its attributes (``shape``, ``dtype``, ...) cannot
     be reassigned. Views of it (slices, ``reshape``, ``.T``) are read-only arrays too.
     Arithmetic, reductions, ``@``, fancy indexing (``arr[[0, 2]]``), :meth:`copy` and
-    pickling return ordinary, writable :class:`numpy.ndarray` results. ``np.asarray(arr)``
+    pickling return ordinary, writable :class:`numpy.ndarray` results (a few methods that
+    make new memory, e.g. ``astype``, ``argsort``, ``take``, ``flatten``, return it under this
+    class's name: such a result is writable, not locked, and behaves as an ordinary array).
+    ``np.asarray(arr)``
     is a plain read-only view (its memory as locked as ``arr``'s, and free of this class's
     Python-level indexing overhead, about 1 µs, in a hot loop). Make one with
     :func:`readonly`.
@@ -505,7 +508,7 @@ class TabularModel:
         V = np.asarray(V, dtype=np.float64)
         if self.is_sparse:
             return (self.P @ V).reshape(self.n_states, self.n_actions)
-        return self.P @ V
+        return np.asarray(self.P) @ V  # a plain view: no ReadOnlyArray wrapping in a hot loop
 
     def policy_chain(self, pi: ArrayLike) -> NDArray[np.float64] | Sparse:
         """The Markov chain ``P_π[s, t] = Σ_a π[s, a] P[s, a, t]`` of an ``(S, A)`` policy.
@@ -518,7 +521,7 @@ class TabularModel:
         if pi.shape != (S, A):
             raise ValueError(f"pi must have shape ({S}, {A}), got {pi.shape}")
         if not self.is_sparse:
-            return np.einsum("sat,sa->st", self.P, pi)
+            return np.einsum("sat,sa->st", np.asarray(self.P), pi)
         choice = np.argmax(pi, axis=1)
         one_hot = (pi[np.arange(S), choice] == 1.0) & (np.count_nonzero(pi, axis=1) == 1)
         if np.all(one_hot | self.terminal):

@@ -337,8 +337,9 @@ def write_report(
         results, quarantine = Store(store).results, Store(store).quarantined
         note = (
             f"skipped {len(skipped)} files of {results} that are not valid rows (not counted; "
-            f"the next `rlbasics sweep` into this store moves them into {quarantine} and "
-            "redoes their runs):\n" + "\n".join(f"  {name}: {why}" for name, why in skipped)
+            f"the next `rlbasics sweep` into this store moves the row files among them, "
+            f"*.json and .*.tmp, into {quarantine} and redoes their runs; it leaves the "
+            "others alone):\n" + "\n".join(f"  {name}: {why}" for name, why in skipped)
         )
     if frame.empty:
         raise ValueError(f"{store} has no valid rows yet" + (f"; {note}" if note else ""))

@@ -141,11 +141,84 @@ def test_the_sweep_moves_bad_files_aside_and_redoes_their_runs(store, capsys):
     assert _report(store).summary["runs"].tolist() == [2]
 
 
-def test_dry_run_and_load_results_do_not_move_anything(store):
+def _dry_run(store: Path, text: str, capsys, tmp_path: Path) -> str:
+    from rl_envs.cli import main
+
+    file = tmp_path / "planned.toml"
+    file.write_text(text)
+    assert main(["sweep", str(file), "--out", str(store), "--dry-run"]) == 0
+    return capsys.readouterr().out
+
+
+def test_dry_run_and_load_results_do_not_move_anything(store, tmp_path, capsys):
+    """Before: the test read Store.finished() only; --dry-run said nothing of the file the
+    sweep would move (it printed "2 runs, 1 to do" and no more)."""
+    from baselines.sweep import load_results
+
     victim = store / "results" / f"{_ids()[0]}.json"
     victim.write_text("null")
-    assert Store(store).finished() == set(_ids()[1:])
+    before = sorted(p.name for p in store.rglob("*"))
+    out = _dry_run(store, TWO, capsys, tmp_path)
+    assert f"todo  {_ids()[0]}  timesteps=2000" in out
+    assert f"done  {_ids()[1]}  timesteps=2000" in out
+    assert f"would move 1 files to {store / 'quarantine'}/ (not valid rows" in out
+    assert f"  {victim.name}: not a row: a JSON null, not an object" in out
+    assert out.endswith(f"2 runs, 1 to do; store {store}\n")
+    assert load_results(store)["run_id"].tolist() == _ids()[1:]
     assert victim.read_text() == "null" and not (store / "quarantine").exists()
+    assert sorted(p.name for p in store.rglob("*")) == before  # nothing written either
+    # and the sweep does what the dry run said: it moves that file and runs that one run
+    outcome = run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert (outcome.skipped, outcome.ok) == (1, [_ids()[0]])
+    assert [name for name, _ in outcome.quarantined] == [victim.name]
+
+
+def test_dry_run_refuses_what_the_sweep_refuses(store, tmp_path, capsys):
+    """Before: with another sweep file, --dry-run printed "1 runs, 1 to do" and exited 0,
+    where the sweep refused the store."""
+    from rl_envs.cli import main
+
+    other = TWO.replace("seeds = 2", "seeds = [1, 5]")  # seed 0's stored run not named
+    file = tmp_path / "other.toml"
+    file.write_text(other)
+    for dry_run in (["--dry-run"], []):
+        with pytest.raises(SystemExit) as info:
+            main(["sweep", str(file), "--out", str(store), "--no-progress", *dry_run])
+        message = str(info.value)
+        assert f"is the store of another sweep file: its sweep.toml differs from {file}" in (
+            message
+        )
+        assert message.startswith("rlbasics: the sweep would refuse: " if dry_run else "rlb")
+    assert (store / "sweep.toml").read_text() == TWO
+    assert sorted(p.stem for p in (store / "results").iterdir()) == _ids()  # nothing ran
+
+
+# ---------------------------------------------------------------------------- not rows
+def test_only_row_files_are_moved_and_other_entries_are_left_alone(store, capsys):
+    """Before: .DS_Store, notes.txt, X.json.bak and a folder in results/ were moved into
+    quarantine/ by every sweep."""
+    results = store / "results"
+    others = [".DS_Store", "notes.txt", f"{_ids()[0]}.json.bak", "old"]
+    for name in others[:3]:
+        (results / name).write_text("mine")
+    (results / "old").mkdir()
+    (results / "old" / "a.json").write_text("{}")
+    bad = results / "junk.json"
+    bad.write_text("[]")
+    report = _report(store)
+    assert report.summary["runs"].tolist() == [2]
+    skipped = dict(report.skipped)
+    for name in others[:3]:
+        assert skipped[name] == "not a row file, ignored (rows are files <run_id>.json)"
+    assert skipped["old"] == "a directory, ignored (rows are files <run_id>.json)"
+    assert skipped["junk.json"] == "not a row: a JSON list, not an object"
+    outcome = run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert [name for name, _ in outcome.quarantined] == ["junk.json"]
+    assert all((results / name).exists() for name in others)
+    assert (results / "old" / "a.json").read_text() == "{}"
+    assert sorted(p.name for p in (store / "quarantine").iterdir()) == ["README.txt", "junk.json"]
+    outcome = run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert outcome.quarantined == []  # and the next sweep moves nothing
 
 
 # ---------------------------------------------------------------------------- copies
@@ -175,10 +248,17 @@ def test_a_copied_row_is_counted_once_and_named(store):
 
 def test_a_copy_of_a_missing_row_is_not_counted_and_the_run_redone(store):
     original = store / "results" / f"{_ids()[0]}.json"
-    original.rename(original.with_name("renamed.json"))
+    renamed = original.with_name("renamed.json")
+    original.rename(renamed)
     rows, skipped = Store(store).scan()
     assert list(rows) == _ids()[1:]
     assert "under another name" in dict(skipped)["renamed.json"]
+    assert _report(store).summary["runs"].tolist() == [1]  # not counted
+    outcome = run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert (outcome.skipped, outcome.ok) == (1, [_ids()[0]])  # the run is redone
+    assert [name for name, _ in outcome.quarantined] == ["renamed.json"]
+    assert (store / "quarantine" / "renamed.json").exists() and not renamed.exists()
+    assert sorted(Store(store).scan()[0]) == _ids() and Store(store).scan()[1] == []
 
 
 # ---------------------------------------------------------------------------- the file
@@ -273,22 +353,48 @@ def test_a_bad_max_runs_variable_is_one_line(tmp_path, monkeypatch, value, dry_r
 # ---------------------------------------------------------------------------- sweep.toml
 def test_another_sweep_file_is_refused_and_the_same_one_resumes(store):
     """Before: another file silently replaced the store's sweep.toml and pooled its runs."""
-    other = parse_sweep(TWO.replace("seeds = 2", "seeds = 3"), source="other.toml")
+    other = parse_sweep(TWO.replace("seeds = 2", "seeds = [1, 2]"), source="other.toml")
     with pytest.raises(RuntimeError) as info:
         run_sweep(other, store, workers=1, progress=False)
     message = str(info.value)
     assert f"{store} is the store of another sweep file: its sweep.toml differs from " in message
-    assert "other.toml" in message and "--out DIR" in message and "rename" in message
+    assert f"other.toml, which does not name 1 of its stored runs (e.g. {_ids()[0]};" in message
+    assert "--out DIR" in message and "rename" in message
     assert (store / "sweep.toml").read_text() == TWO
     assert sorted(p.stem for p in (store / "results").iterdir()) == _ids()  # nothing ran
     # the same file, reformatted and commented, is the same sweep: it resumes
     same = parse_sweep("# again\n" + TWO.replace(" = ", "="), source="again.toml")
     outcome = run_sweep(same, store, workers=1, progress=False)
     assert (outcome.skipped, outcome.ok) == (2, [])
+    assert sorted(p.name for p in store.glob("sweep*")) == ["sweep.toml"]
     # moved aside as the message says, the other file runs into the store
     (store / "sweep.toml").rename(store / "sweep.old.toml")
     outcome = run_sweep(other, store, workers=1, progress=False)
-    assert (outcome.skipped, len(outcome.ok)) == (2, 1)
+    assert (outcome.skipped, len(outcome.ok)) == (1, 1)
+
+
+def test_an_edited_sweep_file_that_adds_runs_resumes_and_keeps_the_old_file(store):
+    """Before: ``seeds = 2`` edited to ``seeds = 4`` was refused unless sweep.toml was
+    renamed by hand. A file naming every stored run now resumes: only the new runs run,
+    it becomes sweep.toml, and the old one is kept as sweep.1.toml."""
+    four = TWO.replace("seeds = 2", "seeds = 4")
+    outcome = run_sweep(parse_sweep(four), store, workers=1, progress=False)
+    assert outcome.skipped == 2
+    assert sorted(outcome.ok) == sorted(set(_ids(four)) - set(_ids()))
+    assert (store / "sweep.toml").read_text() == four
+    assert (store / "sweep.1.toml").read_text() == TWO
+    assert sorted(Store(store).scan()[0]) == _ids(four)
+    # a file that drops a stored run (seed 3) is refused, and nothing changes
+    three = TWO.replace("seeds = 2", "seeds = 3")
+    with pytest.raises(RuntimeError, match="does not name 1 of its stored runs"):
+        run_sweep(parse_sweep(three), store, workers=1, progress=False)
+    assert (store / "sweep.toml").read_text() == four
+    assert sorted(p.name for p in store.glob("sweep*")) == ["sweep.1.toml", "sweep.toml"]
+    # back to the old file plus one more seed: the history grows, nothing is deleted
+    five = TWO.replace("seeds = 2", "seeds = 5")
+    assert len(run_sweep(parse_sweep(five), store, workers=1, progress=False).ok) == 1
+    assert (store / "sweep.2.toml").read_text() == four
+    assert (store / "sweep.1.toml").read_text() == TWO
 
 
 def _no_ray_cluster(monkeypatch) -> None:

@@ -101,6 +101,26 @@ def readonly(x: ArrayLike, dtype: Any = None) -> ReadOnlyArray:
     return flat.reshape(arr.shape).view(ReadOnlyArray)
 
 
+def _check_canonical(indices: NDArray, indptr: NDArray) -> None:
+    """Refuse CSR parts whose column indices are not strictly increasing within each row
+    (what a matrix that claims sorted, duplicate-free rows must have: one O(nnz) pass)."""
+    if indptr.ndim != 1 or indptr.size < 1 or indptr[0] != 0 or indptr[-1] != indices.size:
+        raise ValueError("indptr must start at 0 and end at len(indices)")
+    if np.any(np.diff(indptr) < 0):
+        raise ValueError("indptr must be non-decreasing")
+    step = np.diff(indices)
+    new_row = np.zeros(step.size, dtype=bool)
+    starts = indptr[1:-1]
+    new_row[starts[(starts > 0) & (starts < indices.size)] - 1] = True
+    bad = np.flatnonzero((step <= 0) & ~new_row)
+    if bad.size:
+        row = int(np.searchsorted(indptr, bad[0] + 1, side="right")) - 1
+        raise ValueError(
+            f"CSR parts must have strictly increasing column indices in every row (sorted, no "
+            f"duplicates); row {row} has {indices[indptr[row] : indptr[row + 1]].tolist()[:10]}"
+        )
+
+
 class ReadOnlyCSR(scipy.sparse.csr_array):
     """A :class:`scipy.sparse.csr_array` whose parts cannot be changed: the sparse ``P`` and
     ``R`` of a :class:`TabularModel`.
@@ -126,6 +146,7 @@ class ReadOnlyCSR(scipy.sparse.csr_array):
         each made a :class:`ReadOnlyArray` (shared when it already is one)."""
         obj = scipy.sparse.csr_array.__new__(cls)
         parts = (readonly(data), readonly(indices), readonly(indptr))
+        _check_canonical(np.asarray(parts[1]), np.asarray(parts[2]))
         scipy.sparse.csr_array.__init__(obj, parts, shape=shape, copy=False)
         for name, part in zip(("data", "indices", "indptr"), parts, strict=True):
             now = getattr(obj, name)

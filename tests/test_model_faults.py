@@ -471,3 +471,17 @@ def test_a_start_distribution_on_a_terminal_state_is_refused():
         )
     ok = TabularModel(P=P, R=np.zeros_like(P), terminal=terminal, initial=[1.0, 0.0, 0.0])
     assert ok.initial[0] == 1.0
+
+
+def test_freeze_refuses_parts_that_are_not_canonical():
+    """Before: freeze marked any parts sorted and duplicate-free: indices [1, 0, 1] in one row
+    became a model whose transitions() listed next states 1, 0, 1 (not ascending)."""
+    with pytest.raises(ValueError, match=r"strictly increasing .* row 0 has \[1, 0, 1\]"):
+        ReadOnlyCSR.freeze(np.ones(4), np.array([1, 0, 1, 1]), np.array([0, 3, 4]), (2, 2))
+    with pytest.raises(ValueError, match=r"row 1 has \[0, 0\]"):
+        ReadOnlyCSR.freeze(np.ones(3), np.array([1, 0, 0]), np.array([0, 1, 3]), (2, 2))
+    with pytest.raises(ValueError, match="indptr must start at 0 and end at len"):
+        ReadOnlyCSR.freeze(np.ones(2), np.array([0, 1]), np.array([0, 1]), (2, 2))
+    # canonical parts, empty rows included, are taken as they are
+    m = ReadOnlyCSR.freeze(np.ones(2), np.array([1, 0]), np.array([0, 0, 1, 2]), (3, 2))
+    assert m.toarray().tolist() == [[0, 0], [0, 1], [1, 0]]

@@ -656,6 +656,14 @@ def _now() -> str:
 
 
 # ---------------------------------------------------------------------------- the store
+#: The metrics of an ok row that may be infinite or NaN: the value errors of a learner whose
+#: estimates diverged (``compare`` writes them so; the report counts an infinite one and
+#: trims it). Every other metric of ``compare --json`` is finite or null (not applicable),
+#: so a NaN or infinite score is no row of this code's: the report would count the run and
+#: drop its score.
+DIVERGING = frozenset({"value_error_max", "value_error_mean"})
+
+
 class Store:
     """One sweep's directory: ``results/<run_id>.json`` per run (see the module docstring).
 
@@ -689,13 +697,15 @@ class Store:
         """Why ``row`` (parsed from ``results/<name>``) is not a valid row of a store, or
         None if it is. A valid row is a JSON object with :attr:`ROW_KEYS` of their types;
         ``status`` "ok" or "failed"; ``config`` a :class:`RunConfig`'s whose digest is
-        ``run_id`` (a row of this code's runs, not edited) and whose env, algo and seed are
-        the row's; in the file ``<run_id>.json``. An "ok" row has every key of
-        ``compare --json`` (:data:`~baselines.compare.REQUIRED_KEYS`, the metrics numbers
-        or null), an integer ``timesteps``, and where present ``steps_to_optimal`` (an
-        number or null), ``return_optimal`` (a number or null) and ``curve`` (a list of
-        evaluations, each with an integer ``timesteps``, its score and value error numbers
-        or null): what the report reads. A "failed" row has a string ``error``."""
+        ``run_id`` (a row of this code's runs, not edited) and whose env, algo, seed and
+        variant (and plan_id, if the row has one) are the row's; in the file
+        ``<run_id>.json``. An "ok" row has every key of ``compare --json``
+        (:data:`~baselines.compare.REQUIRED_KEYS`, the metrics numbers or null, finite but
+        for the value errors: :data:`DIVERGING`), a positive integer ``timesteps``, and
+        where present ``steps_to_optimal`` (a number or null), ``return_optimal`` (a finite
+        number or null) and ``curve`` (a list of evaluations, each with an integer
+        ``timesteps``, its score a finite number or null, its value error a number or
+        null): what the report reads. A "failed" row has a string ``error``."""
         from baselines.compare import REQUIRED_KEYS
 
         if not isinstance(row, dict):
@@ -722,9 +732,11 @@ class Store:
                 f"run_id {row['run_id']!r} is not its config's ({run_id}): not a run this "
                 "code wrote, or edited"
             )
-        for key in ("env_id", "algo", "seed"):
+        for key in ("env_id", "algo", "seed", "variant"):  # what the report groups by
             if row[key] != getattr(cfg, key):
                 return f"{key} {row[key]!r} is not its config's ({getattr(cfg, key)!r})"
+        if "plan_id" in row and row["plan_id"] != cfg.plan_id:
+            return f"plan_id {row['plan_id']!r} is not its config's ({cfg.plan_id!r})"
         if name != f"{run_id}.json":
             return f"holds run {run_id}, whose file is {run_id}.json"
         if row["status"] == "failed":
@@ -733,8 +745,10 @@ class Store:
         for key in [*metrics, "return_optimal"]:
             if key in row and not _number_or_null(row[key]):
                 return f"{key} must be a number or null, got {row[key]!r}"
-        if not _is_int(row["timesteps"]):
-            return f"timesteps must be an integer, got {row['timesteps']!r}"
+            if key in row and key not in DIVERGING and not _finite_or_null(row[key]):
+                return f"{key} must be a finite number or null (compare's is), got {row[key]!r}"
+        if not _is_int(row["timesteps"]) or row["timesteps"] < 1:
+            return f"timesteps must be a positive integer, got {row['timesteps']!r}"
         if "steps_to_optimal" in row and not _number_or_null(row["steps_to_optimal"]):
             return f"steps_to_optimal must be a number or null, got {row['steps_to_optimal']!r}"
         curve = row.get("curve", [])
@@ -746,6 +760,8 @@ class Store:
             for key in ("normalized_score", "value_error_max"):
                 if key in point and not _number_or_null(point[key]):
                     return f"curve: {key} must be a number or null, got {point[key]!r:.80}"
+                if key not in DIVERGING and key in point and not _finite_or_null(point[key]):
+                    return f"curve: {key} must be a finite number or null, got {point[key]!r:.80}"
         return None
 
     def scan(self) -> tuple[dict[str, dict[str, Any]], list[tuple[str, str]]]:
@@ -897,6 +913,10 @@ def _json_type(value: Any) -> str:
 
 def _number_or_null(value: Any) -> bool:
     return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool))
+
+
+def _finite_or_null(value: Any) -> bool:
+    return value is None or math.isfinite(value)
 
 
 def _write_durably(path: Path, text: str) -> None:

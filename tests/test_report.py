@@ -169,10 +169,11 @@ def test_learning_curves_are_the_iqm_at_every_step():
 
 def stored(row: dict) -> dict:
     """A row of :func:`_table` as a valid store row (:meth:`Store.problem`): its run id the
-    digest of a config with its env, algo and seed, and compare's other keys."""
+    digest of a config with its env, algo and seed, its variant the config's (one per
+    variant of the table), and compare's other keys."""
     row = {k: v for k, v in row.items() if not (isinstance(v, float) and np.isnan(v))}
     cfg = RunConfig(row["env_id"], row["algo"], int(row["seed"]), hyperparams={"v": row["variant"]})
-    row.update(run_id=cfg.run_id, config=cfg.to_dict(), seed=int(row["seed"]))
+    row.update(run_id=cfg.run_id, config=cfg.to_dict(), seed=int(row["seed"]), variant=cfg.variant)
     if row["status"] == "ok":
         row.update(timesteps=100, policy_agreement=1.0, value_error_mean=0.0,
                    policy_value_gap_max=0.0, wall_seconds=0.1)  # fmt: skip

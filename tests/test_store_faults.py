@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 import shutil
 import signal
@@ -70,7 +71,18 @@ BAD_ROWS = {
     "metric-type": (lambda r: {**r, "normalized_score": "high"}, "normalized_score must be a"),
     "not-its-digest": (_not_its_digest, "is not its config's"),
     "other-run": (lambda r: {**r, "seed": 1}, "seed 1 is not its config's (0)"),
-}
+    # before: accepted; the report grouped the run under a variant of its own
+    "bogus-variant": (lambda r: {**r, "variant": "bogus"}, "variant 'bogus' is not its config"),
+    # before: accepted, the run counted in `runs` and its score left out of the IQM
+    "nan-score": (lambda r: {**r, "normalized_score": float("nan")}, "normalized_score must be "
+                  "a finite number or null (compare's is), got nan"),
+    "inf-score": (lambda r: {**r, "normalized_score": float("inf")}, "got inf"),
+    "inf-curve": (lambda r: {**r, "curve": [{**r["curve"][0], "normalized_score": -math.inf}]},
+                  "curve: normalized_score must be a finite number or null, got -inf"),
+    # before: accepted
+    "negative-steps": (lambda r: {**r, "timesteps": -1}, "timesteps must be a positive integer"),
+    "zero-steps": (lambda r: {**r, "timesteps": 0}, "timesteps must be a positive integer, got 0"),
+}  # fmt: skip
 
 
 def _damage(path: Path, how) -> None:

@@ -1241,6 +1241,9 @@ def _pool_loop(
 
 #: Linux's prctl option: a signal for this process when the thread that made it exits.
 _PR_SET_PDEATHSIG = 1
+#: An environment variable that, set (non-empty) in the driver, leaves out the prctl watch
+#: in its workers, so that the pipe's watch, the only one on macOS, is tested on Linux.
+PIPE_WATCH_ONLY = "RLBASICS_SWEEP_PIPE_WATCH_ONLY"
 
 
 def _watch_driver(lifeline: Any, driver: int) -> None:
@@ -1250,9 +1253,10 @@ def _watch_driver(lifeline: Any, driver: int) -> None:
     driver's thread that spawned the worker exits (``prctl(PR_SET_PDEATHSIG)``; the pool
     spawns from the thread that submits, which outlives the pool); everywhere (macOS too)
     a daemon thread blocks on ``lifeline``, a pipe whose write end only the driver holds,
-    and exits the worker when it reads EOF. A worker's exit then closes its copy of the
-    resource tracker's pipe, so the tracker, which exits when no process holds it, follows."""
-    if sys.platform.startswith("linux"):
+    and exits the worker when it reads EOF (alone if :data:`PIPE_WATCH_ONLY` is set). A
+    worker's exit then closes its copy of the resource tracker's pipe, so the tracker,
+    which exits when no process holds it, follows."""
+    if sys.platform.startswith("linux") and not os.environ.get(PIPE_WATCH_ONLY):
         with contextlib.suppress(Exception):  # no libc prctl: the pipe still watches
             import ctypes
 

@@ -215,14 +215,27 @@ def test_too_few_resamples_are_refused(tmp_path, reps):
         iqm_interval(SCORES, reps=reps)
 
 
-def test_at_the_fewest_resamples_the_interval_contains_the_iqm():
+def test_at_the_fewest_resamples_the_interval_held_the_iqm_in_200_samples_one_resample_missed():
+    """What MIN_REPS buys, on 200 skewed samples of 2..11 seeds: every interval at MIN_REPS
+    resamples contains the IQM, where the "interval" of one resample (what ``--reps 1``
+    printed, arch called directly since check_reps now refuses it) misses it in most of
+    them (177 of 200 here). A check on these samples, not a theorem for every sample."""
+    from arch.bootstrap import IIDBootstrap
+
     assert MIN_REPS == 200
     rng = np.random.default_rng(0)
+    missed_by_one = 0
     for n in range(2, 12):
         for _ in range(20):
             scores = rng.standard_gamma(0.5, size=n)  # skewed, as scores near an optimum
-            point, low, high = iqm_interval(scores, reps=MIN_REPS, seed=int(rng.integers(99)))
+            seed = int(rng.integers(99))
+            point, low, high = iqm_interval(scores, reps=MIN_REPS, seed=seed)
             assert low <= point <= high, (scores, point, low, high)
+            one = IIDBootstrap(scores[:, None], seed=np.random.default_rng(seed)).conf_int(
+                lambda s: np.array([iqm(s)]), reps=1, method="percentile", size=0.95
+            )
+            missed_by_one += not one[0, 0] <= point <= one[1, 0]
+    assert missed_by_one > 100
 
 
 def test_the_cli_refuses_too_many_resamples_in_one_line(tmp_path, capsys):

@@ -511,16 +511,23 @@ timesteps = 40000
     not Path(f"/proc/self/task/{os.getpid()}/children").exists(),
     reason="needs Linux's /proc/PID/task/TID/children to find the workers",
 )
-def test_kill_9_of_the_driver_leaves_no_process_and_the_sweep_resumes(tmp_path):
+@pytest.mark.parametrize("watch", ["prctl and pipe", "pipe only"])
+def test_kill_9_of_the_driver_leaves_no_process_and_the_sweep_resumes(tmp_path, watch):
     """Before: after ``kill -9`` of the sweep alone, its 2 workers and the resource tracker
-    lived on (PPID 1), 3 of 3 still alive 15 s later. Now all are gone within ~0.1 s."""
+    lived on (PPID 1), 3 of 3 still alive 15 s later. Now all are gone within ~0.1 s. With
+    the prctl watch left out (PIPE_WATCH_ONLY: macOS's case), the pipe alone ends them."""
+    from baselines.sweep import PIPE_WATCH_ONLY
+
     file = tmp_path / "slow.toml"
     file.write_text(SLOW)
     store = tmp_path / "store"
     argv = [sys.executable, "-m", "rl_envs.cli", "sweep", str(file), "--out", str(store),
             "--workers", "2", "--no-progress"]  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if k != PIPE_WATCH_ONLY}
+    if watch == "pipe only":
+        env[PIPE_WATCH_ONLY] = "1"
     log = (tmp_path / "out.txt").open("w")  # not a pipe: surviving workers would hold it
-    proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT)
+    proc = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
     deadline = time.monotonic() + 60
     family: list[int] = []
     try:
@@ -545,6 +552,8 @@ def test_kill_9_of_the_driver_leaves_no_process_and_the_sweep_resumes(tmp_path):
             if _alive(pid):
                 os.kill(pid, signal.SIGKILL)
         log.close()
+    if watch == "pipe only":
+        return  # the resume is the same as with both watches
     again = subprocess.run(argv, capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr
     assert "2 runs: 0 finished before, 2 run now (2 ok, 0 failed)" in again.stdout

@@ -47,6 +47,7 @@ it).
 
 from __future__ import annotations
 
+import codecs
 import contextlib
 import dataclasses
 import hashlib
@@ -189,19 +190,22 @@ class Sweep:
 
 # ---------------------------------------------------------------------------- the file
 def load_sweep(path: str | Path) -> Sweep:
-    """Read and check a sweep file (see the module docstring)."""
+    """Read and check a sweep file (see the module docstring); a UTF-8 byte-order mark at
+    its start is dropped."""
     path = Path(path)
     try:
         data = path.read_bytes()
     except OSError as exc:
         raise SweepError(f"{path}: cannot read the sweep file: {exc.strerror}") from None
+    bom = len(codecs.BOM_UTF8) if data.startswith(codecs.BOM_UTF8) else 0  # some editors'
     try:
-        text = data.decode("utf-8")
+        text = data[bom:].decode("utf-8")  # the byte-order mark dropped
     except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
+        start = exc.start + bom
+        line = data[:start].count(b"\n") + 1
         raise SweepError(
             f"{path}:{line}: not UTF-8 text (TOML files are UTF-8): byte "
-            f"0x{data[exc.start]:02x} at position {exc.start}"
+            f"0x{data[start]:02x} at position {start}"
         ) from None
     return parse_sweep(text, name=path.stem, source=str(path))
 
@@ -292,7 +296,7 @@ def _expand(
                 )  # fmt: skip
         return list(dict.fromkeys(items)), at
 
-    envs, _ = names("envs", rl_envs.ENV_IDS, "env")
+    envs, envs_at = names("envs", rl_envs.ENV_IDS, "env")
     algos, algos_at = names("algos", ALGOS, "algo")
     seeds_value, seeds_at = get("seeds")
     if seeds_value is None:
@@ -337,8 +341,22 @@ def _expand(
     named[0] += len(envs) * variants * n_seeds
     limit = max_runs()
     if named[0] > limit:
+        # the line of this grid's longest list (seeds, envs, budgets, algos or one
+        # hyperparameter's values); the grid's own line if it has no list longer than 1
+        lists = [(n_seeds, seeds_at, ("seeds",)), (len(envs), envs_at, ("envs",)),
+                 (len(budgets), get("timesteps")[1], ("timesteps",)),
+                 (len(algos), algos_at, ("algos",))]  # fmt: skip
+        for algo, (params, where_set) in overrides.items():
+            lists += [
+                (len(v), where_set[k], ("hyperparams", algo, k))
+                for k, v in params.items()
+                if isinstance(v, list) and algo in algos
+            ]
+        size, at, path = max(lists, key=lambda item: item[0])
+        if size < 2:
+            at, path = where, ()
         lines.fail(
-            seeds_at, ("seeds",),
+            at, path,
             f"the sweep names {named[0]:,} runs (envs x algos x budgets x hyperparameter "
             f"values x seeds), more than MAX_RUNS = {limit:,} per sweep file: split it into "
             "several sweep files, each with its own store (--out), or raise the limit with "
@@ -1106,10 +1124,12 @@ def _check_same_sweep(store: Store, sweep: Sweep, stored: set[str]) -> Path | No
     path = store.root / "sweep.toml"
     try:
         old = path.read_bytes()
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # no store yet (the lock makes it)
         return None
     except OSError as exc:
-        raise OSError(exc.errno, f"cannot read {path}: {exc.strerror}") from None
+        raise OSError(
+            exc.errno, f"cannot read the store's sweep file {path} (--out): {exc.strerror}"
+        ) from None
     try:
         same = tomllib.loads(old.decode("utf-8-sig")) == tomllib.loads(sweep.text)
     except (UnicodeDecodeError, tomllib.TOMLDecodeError):

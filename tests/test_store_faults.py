@@ -305,6 +305,18 @@ def test_a_sweep_file_that_is_not_utf8_is_refused_with_its_line(tmp_path):
         load_sweep(path)
 
 
+def test_a_byte_order_mark_is_dropped(tmp_path):
+    """Before: a UTF-8 BOM at the start (some Windows editors write one) was
+    ``s.toml:1: not TOML: Invalid statement (at line 1, column 1)``."""
+    path = tmp_path / "s.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + TWO.encode())
+    sweep = load_sweep(path)
+    assert sweep.text == TWO and [r.run_id for r in sweep.runs] == _ids()
+    path.write_bytes(b"\xef\xbb\xbf" + TWO.encode() + b"# caf\xe9\n")
+    with pytest.raises(SweepError, match=r"s.toml:5: not UTF-8 text .* byte 0xe9 at position 91"):
+        load_sweep(path)
+
+
 def test_a_huge_sweep_is_refused_before_memory_is_spent():
     """Before: ``seeds = 1000000000`` filled 24 GB in planning until the kernel killed it;
     now the count comes from the grid's sizes, before any list."""
@@ -360,6 +372,22 @@ def test_a_bad_max_runs_variable_is_one_line(tmp_path, monkeypatch, value, dry_r
         f"(the most runs of one sweep file), got {value!r}"
     )
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "line"),
+    [
+        # before: line 1 (seeds) for a sweep that six alphas made too big
+        ("[hyperparams.q-learning]\nalpha = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]\n", 6),
+        # a second grid without lists crosses the limit: the grid's own line
+        ("[[grid]]\nseeds = 2\n[[grid]]\nenvs = ['RLBasics/RecyclingRobot-v0']\n", 7),
+    ],
+)
+def test_the_limit_cites_the_list_that_made_the_sweep_too_big(monkeypatch, extra, line):
+    monkeypatch.setenv("RLBASICS_MAX_RUNS", "2")
+    text = TWO.replace("seeds = 2", "seeds = 1") + extra
+    with pytest.raises(SweepError, match=rf"^s.toml:{line}: the sweep names \d+ runs"):
+        parse_sweep(text, source="s.toml")
 
 
 # ---------------------------------------------------------------------------- sweep.toml
@@ -467,6 +495,45 @@ def test_a_full_disk_stops_the_sweep_with_its_rows_intact(tmp_path, monkeypatch)
     assert (outcome.skipped, len(outcome.ok)) == (1, 2)
     assert sorted(p.stem for p in results.iterdir()) == _ids(text)
     assert Store(store).scan()[0][kept["run_id"]] == kept  # untouched
+
+
+def test_a_full_disk_at_the_sweep_file_says_what_failed(tmp_path, monkeypatch):
+    """Before: ``rlbasics: [Errno 28] No space left on device`` (no file named)."""
+    from baselines import sweep as module
+
+    real = module._write_durably
+
+    def full(path: Path, text: str) -> None:
+        if path.name == "sweep.toml":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        real(path, text)
+
+    monkeypatch.setattr(module, "_write_durably", full)
+    store = tmp_path / "store"
+    with pytest.raises(OSError) as info:
+        run_sweep(parse_sweep(TWO), store, workers=1, progress=False)
+    assert info.value.errno == errno.ENOSPC
+    assert str(info.value) == (
+        f"[Errno 28] cannot write the store's sweep file {store / 'sweep.toml'}: No space left "
+        "on device; no run has started: make room and run the same command again"
+    )
+    assert not (store / "results").exists()
+
+
+def test_an_out_that_cannot_be_made_names_the_store(tmp_path):
+    """Before: ``sweep t.toml --out /proc/x`` said ``rlbasics: [Errno 2] No such file or
+    directory: '/proc/x'``, naming neither --out nor the store."""
+    from rl_envs.cli import main
+
+    file = tmp_path / "t.toml"
+    file.write_text(TWO)
+    (tmp_path / "a-file").write_text("")
+    out = tmp_path / "a-file" / "store"
+    with pytest.raises(SystemExit) as info:
+        main(["sweep", str(file), "--out", str(out), "--no-progress"])
+    assert str(info.value) == (
+        f"rlbasics: [Errno 20] cannot make the store {out} (--out): Not a directory"
+    )
 
 
 # ---------------------------------------------------------------------------- kill -9

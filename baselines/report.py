@@ -53,9 +53,9 @@ CONFIDENCE = 0.95
 MIN_REPS = round(5 / ((1 - CONFIDENCE) / 2))
 #: The most bootstrap resamples of an interval, refused above before any memory is spent:
 #: arch keeps every resample's statistic (8 bytes each, per metric and evaluation step), and
-#: each resample is a Python call, so 10^6 resamples already take seconds per group, while
-#: the percentiles of a 95% interval are stable to about 1% of its width from 10^4 on.
-#: (``--reps 10**10`` was a numpy MemoryError; ``10**8`` ran for minutes.)
+#: each resample is a Python call: 10^6 resamples of one metric of one group of 10 seeds
+#: took 43 s here (the default 10^4: under a second). ``--reps 10**10`` was a numpy
+#: MemoryError (74.5 GiB asked for); ``10**8`` ran for over an hour's worth of resamples.
 MAX_REPS = 10**6
 
 

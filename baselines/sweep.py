@@ -26,9 +26,10 @@ plan_run`) before any run starts; an error names the file's line and the valid v
 
 The store, one directory per sweep::
 
-    sweep.toml                the sweep file the store belongs to
+    sweep.toml                the sweep file the store belongs to (sweep.1.toml...: earlier ones)
     results/<run_id>.json     one row per run, written atomically when the run ends
-    quarantine/               files of results/ that were no valid row (moved, never deleted)
+    quarantine/               *.json files of results/ that were no valid row (moved, never
+                              deleted); other entries of results/ are ignored and left there
     report/                   what ``rlbasics report`` writes
 
 A row holds every key of ``compare --json`` (the learning curve included), ``config`` (what
@@ -37,8 +38,10 @@ the sweep file asked for), ``status`` ("ok" or "failed"; a failed row has ``erro
 its config, so a rerun of the same file skips the finished runs and redoes the missing and
 failed ones; :func:`load_results` reads the store into one pandas DataFrame. What a valid
 row is, is said once, in :meth:`Store.problem`: the report skips (and names) every other
-file, and the next sweep moves it into ``quarantine/`` and redoes its run. A store belongs to
-one sweep file: another file is refused (see :func:`run_sweep`), the same one resumes.
+file, and the next sweep moves it (if it is a ``*.json`` file) into ``quarantine/`` and redoes
+its run. A store belongs to one sweep file: the same one resumes, an edited one that names
+every stored run replaces it (the old one kept), another one is refused (see
+:func:`run_sweep`). ``--dry-run`` prints :func:`plan_sweep`, the plan the sweep follows.
 
 Sizes are checked before memory is spent: a sweep file may name at most :data:`MAX_RUNS`
 runs (counted from the grid's sizes before any list is built; ``RLBASICS_MAX_RUNS`` raises
@@ -687,9 +690,10 @@ class Store:
 
     Rows are written by the process that runs the sweep (never by workers, which may be on
     other machines): to a temporary file, flushed to disk, then renamed, so a row is either
-    whole or absent. Every other file in ``results/`` (:meth:`problem` says why) is left
-    out of :meth:`rows`, named by :meth:`scan`, and moved into ``quarantine/`` by
-    :meth:`quarantine`, which the sweep calls before it plans: its run is redone.
+    whole or absent. Every other entry of ``results/`` (:meth:`problem` says why) is left
+    out of :meth:`rows` and named by :meth:`scan`; the :meth:`movable` ones (``*.json``
+    files, ``.*.tmp`` temporaries) are moved into ``quarantine/`` by :meth:`quarantine`,
+    which the sweep calls before it runs: their runs are redone.
     """
 
     #: Keys and types of every row (ok and failed); ``env_id``, ``algo`` and ``seed`` equal
@@ -1012,10 +1016,13 @@ def run_sweep(
 
     A KeyboardInterrupt stops the workers and propagates; finished rows stay stored. A
     store belongs to one sweep file (its ``sweep.toml``): the same file (the same TOML data)
-    resumes, another one is refused with a RuntimeError before anything runs, since the
-    report would pool both files' runs. ``sweep.toml`` is written once the backend is up (a
-    Ray address that fails touches nothing). Files of ``results/`` that are no valid row
-    are moved into ``quarantine/`` (said on stderr) and their runs redone. A row that cannot
+    resumes; another file that names every run stored (``seeds = 5`` edited to ``seeds =
+    10``) becomes sweep.toml, the old one kept as ``sweep.1.toml`` (``.2``...); any other is
+    refused with a RuntimeError before anything runs, since the report would pool both
+    files' runs (:func:`plan_sweep`). ``sweep.toml`` is written once the backend is up (a
+    Ray address that fails touches nothing). ``*.json`` files and ``.*.tmp`` temporaries of
+    ``results/`` that are no valid row are moved into ``quarantine/`` (said on stderr) and
+    their runs redone; other entries are left alone. A row that cannot
     be written (a full disk) stops the sweep with an OSError; the stored rows are intact.
     """
     if backend not in BACKENDS:

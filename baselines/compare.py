@@ -16,7 +16,6 @@ import importlib
 import json
 import math
 import os
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -27,6 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
+from baselines.files import atomic_write, check_writable
 from baselines.tabular import LEARNERS, TabularResult, learner_params
 from baselines.truth import (
     BanditTaskTruth,
@@ -240,37 +240,6 @@ BANDIT_TASKS = 20
 
 
 # ---------------------------------------------------------------------------- files
-def check_writable(out: str | Path) -> Path:
-    """Create ``out`` and prove a file can be written there, before any training."""
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-"):
-            pass
-    except OSError as exc:
-        raise OSError(f"--out {str(out)!r} is not a writable directory: {exc}") from None
-    return out
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write(path: Path, write: Callable[[Path], None]) -> None:
-    """``write(tmp)`` then rename over ``path``: readers never see a half-written file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _save(result: Comparison, agent: Any, truth: Truth, out: Path) -> None:
     from baselines import plots
 

@@ -324,7 +324,7 @@ def write_report(
     ``summary.txt`` and, unless ``plots`` is False, ``scores.png`` and ``curves.png``.
     Files of ``results/`` that are not valid rows are skipped: the text ends with how many
     and why, per file (:attr:`Report.skipped`)."""
-    from baselines.compare import atomic_write, check_writable
+    from baselines.files import atomic_write, check_writable
     from baselines.sweep import Store, rows_frame
 
     reps = check_reps(reps)

@@ -75,6 +75,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import rl_envs
+from baselines.files import write_text
 from rl_envs.checks import SEED_MAX, check_int, check_seed
 
 if sys.version_info >= (3, 11):
@@ -942,22 +943,9 @@ def _finite_or_null(value: Any) -> bool:
 
 
 def _write_durably(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    with contextlib.suppress(OSError):  # the rename itself survives a power cut
-        fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+    """The store's one way to write a file (a row, ``sweep.toml``): whole or absent, flushed
+    to disk; a killed write leaves a ``.*.tmp`` temporary, which the store recognises."""
+    write_text(path, text, temp_suffix=".tmp")
 
 
 def load_results(store: str | Path) -> Any:

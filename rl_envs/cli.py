@@ -244,7 +244,7 @@ def cmd_bandit(args: argparse.Namespace) -> int:
 
         from baselines import plots
         from baselines.bandits import figure_table, reproduce_figure
-        from baselines.compare import atomic_write, check_writable
+        from baselines.files import atomic_write, check_writable
 
     try:
         out = check_writable(Path(args.out))
@@ -313,7 +313,8 @@ def cmd_bandit(args: argparse.Namespace) -> int:
 def cmd_figure(args: argparse.Namespace) -> int:
     with _needs_baselines("figure"):
         from baselines import plots
-        from baselines.compare import _jsonable, atomic_write, check_writable
+        from baselines.compare import _jsonable
+        from baselines.files import atomic_write, check_writable
         from baselines.geron import error_curves
     try:
         out = check_writable(Path(args.out))
@@ -363,7 +364,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
 def cmd_lq(args: argparse.Namespace) -> int:
     with _needs_baselines("lq"):
         from baselines import plots
-        from baselines.compare import atomic_write, check_writable
+        from baselines.files import atomic_write, check_writable
         from baselines.lq import run_variants
     if args.method == "ppo":
         args.env_id, args.algo, args.hyperparams, args.eval_freq, args.tasks, args.gamma = (

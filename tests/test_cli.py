@@ -323,7 +323,9 @@ def test_a_full_disk_is_one_line(capsys, monkeypatch, tmp_path, argv):
     def full(path, write):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(sys.modules["baselines.compare"], "atomic_write", full)
+    import baselines.files
+
+    monkeypatch.setattr(baselines.files, "atomic_write", full)
     code, line = error_line(capsys, [*argv, "--out", str(tmp_path)])
     assert code == 1 and line.startswith(f"rlbasics: cannot write {tmp_path}/")
     assert line.endswith("No space left on device")

@@ -14,7 +14,7 @@ import numpy as np
 from baselines.bandits import FigureData
 from baselines.lq import LQRun
 from baselines.truth import Judgement, TabularTruth
-from rl_envs.envs.linear_quadratic import LQSystem
+from rl_envs.lq_system import LQSystem
 
 if TYPE_CHECKING:
     import pandas as pd

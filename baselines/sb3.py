@@ -34,6 +34,7 @@ from baselines.truth import (
     first_optimal,
     optimal_since,
 )
+from rl_envs.checks import check_int, check_real
 
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
@@ -203,11 +204,9 @@ class GroundTruthCallback(BaseCallback):
         self, truth: Truth, eval_freq: int = 1000, verbose: int = 0, value_scale: float = 1.0
     ) -> None:
         super().__init__(verbose)
-        if int(eval_freq) < 1:
-            raise ValueError(f"eval_freq must be a positive integer, got {eval_freq!r}")
         self.truth = truth
-        self.eval_freq = int(eval_freq)
-        self.value_scale = float(value_scale)
+        self.eval_freq = check_int("eval_freq", eval_freq, low=1)
+        self.value_scale = check_real("value_scale", value_scale, low=0.0, low_open=True)
         self.history: list[dict[str, Any]] = []
         self.last: Judgement | None = None
         self._last_eval = -1

@@ -6,6 +6,8 @@ from typing import SupportsFloat
 
 import gymnasium as gym
 
+from rl_envs.checks import check_real
+
 
 class ScaleReward(gym.RewardWrapper):
     """Multiply every reward by ``scale`` (> 0): the optimal policy is unchanged, and every
@@ -17,9 +19,7 @@ class ScaleReward(gym.RewardWrapper):
 
     def __init__(self, env: gym.Env, scale: float) -> None:
         super().__init__(env)
-        if not float(scale) > 0:
-            raise ValueError(f"scale must be > 0, got {scale!r}")
-        self.scale = float(scale)
+        self.scale = check_real("scale", scale, low=0.0, low_open=True)
 
     def reward(self, reward: SupportsFloat) -> float:
         return self.scale * float(reward)

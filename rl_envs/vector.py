@@ -194,12 +194,8 @@ class _BatchedEnv(VectorEnv, abc.ABC):
             MAX_VECTOR_BYTES,
             way_past="use fewer copies (num_envs), or raise rl_envs.vector.MAX_VECTOR_BYTES",
         )
-        if max_episode_steps is not None and (
-            int(max_episode_steps) != max_episode_steps or max_episode_steps < 1
-        ):
-            raise ValueError(
-                f"max_episode_steps must be a positive integer or None, got {max_episode_steps!r}"
-            )
+        if max_episode_steps is not None:
+            max_episode_steps = check_int("max_episode_steps", max_episode_steps, low=1)
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:

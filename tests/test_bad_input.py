@@ -453,3 +453,47 @@ def test_a_replay_buffer_too_big_for_the_machine_is_refused_before_training():
     with pytest.raises(ValueError, match=r"buffer_size must be an integer in 1..100000000"):
         plan_run("RLBasics/GridWorld-v0", algo="dqn", hyperparams={"buffer_size": 10**12})
     assert MAX_BUFFER_SIZE == 10**8
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        # before: float() took strings and booleans, and int() truncated 2.7
+        (lambda: _scale_reward("0.5"), r"scale must be a finite number > 0, got '0.5'"),
+        (lambda: _scale_reward(float("inf")), r"scale must be a finite number > 0, got inf"),
+        (lambda: _lq_evaluate(policy_std="1"), r"policy_std must be a finite number >= 0"),
+        (lambda: _lq_evaluate(policy_std=True), r"policy_std must be a finite number >= 0"),
+        (lambda: _callback(eval_freq=2.7), r"eval_freq must be a positive integer, got 2.7"),
+        (lambda: _callback(eval_freq="5"), r"eval_freq must be a positive integer, got '5'"),
+        (lambda: _vector(max_episode_steps=True), r"max_episode_steps must be a positive integer"),
+    ],
+)
+def test_the_last_hand_written_checks_go_through_the_checker(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def _scale_reward(scale):
+    from baselines.wrappers import ScaleReward
+
+    return ScaleReward(gym.make("RLBasics/GridWorld-v0"), scale)
+
+
+def _lq_evaluate(**kwargs):
+    from rl_envs.lq_system import LQSystem
+    from rl_envs.solvers.lq import lq_evaluate
+
+    return lq_evaluate(LQSystem(), [0.0, 0.0], horizon=5, **kwargs)
+
+
+def _callback(**kwargs):
+    from baselines.sb3 import GroundTruthCallback
+    from baselines.truth import truth_for
+
+    return GroundTruthCallback(truth_for(gym.make("RLBasics/GridWorld-v0")), **kwargs)
+
+
+def _vector(**kwargs):
+    return gym.make_vec(
+        "RLBasics/GridWorld-v0", 2, vectorization_mode="vector_entry_point", **kwargs
+    )

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_gamma, check_int
+from rl_envs.checks import check_gamma, check_int, check_real
 from rl_envs.lq_system import LQSystem
 from rl_envs.model import readonly
 
@@ -183,9 +183,7 @@ def lq_evaluate(
         raise ValueError(f"theta must have shape {want}, got {theta.shape}")
     if not np.isfinite(theta).all():
         raise ValueError(f"theta must be finite, got {theta}")
-    policy_std = float(policy_std)
-    if not (math.isfinite(policy_std) and policy_std >= 0):
-        raise ValueError(f"policy_std must be a finite number >= 0, got {policy_std}")
+    policy_std = check_real("policy_std", policy_std, low=0.0)
     a, b, c = system.a, system.b, system.c
     Qc, Rc = system.state_cost, system.action_cost
     noise = (a * system.sigma) ** 2 + (b * policy_std) ** 2  # variance added per step

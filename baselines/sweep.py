@@ -1289,12 +1289,23 @@ def _watch_driver(lifeline: Any, driver: int) -> None:
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
-    # the processes first: shutdown() forgets them, and exit would wait for their runs
+    # the processes first: shutdown() forgets them, and exit would wait for their runs. A
+    # worker that was being spawned when Ctrl-C came is not in the pool's table yet, but it
+    # is among this process's children, which exit joins: stop those too, and make sure
+    # (SIGKILL after 5 s) that none is left for exit to wait on
     processes = list((getattr(pool, "_processes", None) or {}).values())
+    processes += [p for p in multiprocessing.active_children() if p not in processes]
     for process in processes:
         with contextlib.suppress(Exception):
             process.terminate()
     pool.shutdown(wait=False, cancel_futures=True)
+    deadline = time.monotonic() + 5.0
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.kill()
+                process.join(1.0)
 
 
 # ---------------------------------------------------------------------------- Ray

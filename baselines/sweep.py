@@ -1189,11 +1189,45 @@ def _run_local(
     of its own: the one that kills its worker again is recorded as failed, the others run.
     """
     queue = list(reversed(todo))
-    while queue:
-        suspects = _pool_round(queue, workers, finished, task)
-        for cfg in suspects:  # alone, a run that breaks the pool is the one that died
-            if _pool_round([cfg], 1, finished, task):
-                finished(_failed(cfg, "its worker process died (killed, out of memory or crashed)"))
+    with _deferred_interrupts():
+        while queue:
+            suspects = _pool_round(queue, workers, finished, task)
+            for cfg in suspects:  # alone, a run that breaks the pool is the one that died
+                if _pool_round([cfg], 1, finished, task):
+                    died = "its worker process died (killed, out of memory or crashed)"
+                    finished(_failed(cfg, died))
+
+
+#: Set by Ctrl-C or ``kill`` while the pool runs; the driver stops at its next safe point.
+_STOP = threading.Event()
+
+
+@contextlib.contextmanager
+def _deferred_interrupts() -> Iterator[None]:
+    """While the pool runs, Ctrl-C (and ``kill``, which the CLI turns into one) only sets
+    :data:`_STOP`; the driver raises KeyboardInterrupt itself between two waits. Raised at
+    any bytecode, as Python does by default, it could land inside the executor's locks
+    (``submit``, its queue feeder) and leave the driver deadlocked at exit, its worker
+    already dead: seen once in four CI runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _STOP.clear()
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    for sig in previous:
+        signal.signal(sig, lambda signum, frame: _STOP.set())
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if _STOP.is_set():
+            _STOP.clear()
+
+
+def _check_stop() -> None:
+    if _STOP.is_set():
+        raise KeyboardInterrupt
 
 
 def _pool_round(
@@ -1204,6 +1238,7 @@ def _pool_round(
 ) -> list[RunConfig]:
     """Run configs popped from the end of ``queue`` in one pool until the queue is empty
     (returns []) or the pool breaks (returns the runs that were in flight)."""
+    _check_stop()
     context = multiprocessing.get_context("spawn")  # no fork of a process holding threads
     # the workers' lifeline: only this process holds its write end, so its death (kill -9,
     # the OOM killer) is an EOF in every worker, which then exits (_watch_driver)
@@ -1233,9 +1268,13 @@ def _pool_loop(
     try:
         while queue or running:
             while queue and len(running) < workers and not broken:
+                _check_stop()
                 future = pool.submit(task, queue[-1].to_dict())  # raises if broken
                 running[future] = queue.pop()
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            done: set[Future] = set()
+            while not done:
+                _check_stop()
+                done, _ = wait(running, timeout=0.1, return_when=FIRST_COMPLETED)
             for future in done:
                 cfg = running.pop(future)
                 if isinstance(future.exception(), BrokenProcessPool):

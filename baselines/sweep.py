@@ -1221,8 +1221,7 @@ def _deferred_interrupts() -> Iterator[None]:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        if _STOP.is_set():
-            _STOP.clear()
+        _STOP.clear()
 
 
 def _check_stop() -> None:

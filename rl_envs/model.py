@@ -8,9 +8,9 @@ and every exact solver in :mod:`rl_envs.solvers` reads one. Letters used through
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import numpy as np
 import scipy.sparse
@@ -26,6 +26,9 @@ ROW_SUM_ATOL = 1e-9
 DENSE_AUTO_BYTES = 4 * 2**20
 
 Sparse = scipy.sparse.csr_array
+_T = TypeVar("_T")
+#: What a model keeps besides its fields (names :meth:`TabularModel.derived` may not take).
+_OWN_ATTRIBUTES = frozenset({"_n_actions", "_flat", "_reward"})
 
 
 class ReadOnlyArray(np.ndarray):
@@ -575,6 +578,26 @@ class TabularModel:
         indptr, nxt, prob, rew = self._flat  # type: ignore[attr-defined]
         row = slice(indptr[s * self.n_actions + a], indptr[s * self.n_actions + a + 1])
         return nxt[row], prob[row], rew[row]
+
+    def derived(self, name: str, build: Callable[[TabularModel], _T]) -> _T:
+        """``build(self)``, computed on the first call for ``name`` and then kept with the model.
+
+        How the layers above cache what they derive from a model (the env layer's
+        :class:`~rl_envs.envs.sampling.SamplingTables`) without anyone else writing into it:
+        the model cannot change, so what is derived from it never goes stale. The value is
+        no part of the model's value: equality ignores it, and pickling and
+        ``dataclasses.replace`` do not carry it (the new model derives its own). ``name``
+        must start with ``_`` and must not be one of the model's own attributes.
+        """
+        if not name.startswith("_") or name in _OWN_ATTRIBUTES:
+            raise ValueError(
+                f"name must start with '_' and not be one of {sorted(_OWN_ATTRIBUTES)} (the "
+                f"model's own), got {name!r}"
+            )
+        try:
+            return self.__dict__[name]
+        except KeyError:  # two threads may both build: the first to store it wins
+            return self.__dict__.setdefault(name, build(self))
 
     def to_sparse(self) -> TabularModel:
         """The same model with a sparse ``P`` and ``R`` (``self`` if already sparse)."""

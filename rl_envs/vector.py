@@ -388,6 +388,11 @@ class TabularVectorEnv(_BatchedEnv):
     Arguments: ``num_envs``, ``max_episode_steps`` (the registration's time limit, passed by
     ``make_vec``), ``autoreset_mode`` (``"NextStep"``, ``"SameStep"`` or ``"Disabled"``),
     ``render_mode``, and the env's own keyword arguments.
+
+    Attributes: ``model`` and ``gamma`` (the single env's), ``tables`` (its
+    :class:`~rl_envs.envs.sampling.SamplingTables`, ``SamplingTables.of(model)``), ``s``
+    (``(num_envs,)``: every copy's state) and ``single`` (the single env the copies are
+    drawn by).
     """
 
     env_class: ClassVar[type[TabularEnv]]
@@ -405,19 +410,21 @@ class TabularVectorEnv(_BatchedEnv):
         self._setup(single, num_envs, max_episode_steps, autoreset_mode, lambda g, k: g.random(k))
         self.model = single.model
         self.gamma = single.gamma
+        self.tables = tb = single.tables  # = SamplingTables.of(self.model): the single env's
         self.s = np.full(self.num_envs, single.s, np.int64)
-        # flat copies of the single env's sampling tables, indexed by (s·A + a)·K + k. When
-        # the start distribution fits in K entries it becomes one more row, S·A: a copy that
-        # resets samples that row (same order and cumulative sums as the single env's reset)
-        S, A, K = single._cdf.shape
-        starts = single._init_states
+        self._terminal = tb.terminal
+        # flat copies of the sampling tables, indexed by (s·A + a)·K + k. When the start
+        # distribution fits in K entries it becomes one more row, S·A: a copy that resets
+        # samples that row (same order and cumulative sums as the single env's reset)
+        S, A, K = tb.cdf.shape
+        starts = tb.init_states
         self._A, self._K = A, K
         self._reset_row = S * A if starts.size <= K else None
-        tables = [single._cdf, single._next, single._rew, single._prob]
+        tables = [tb.cdf, tb.next_state, tb.reward, tb.prob]
         if self._reset_row is not None:
             pad = K - starts.size
             extra = [
-                np.r_[single._init_cdf, np.ones(pad)],
+                np.r_[tb.init_cdf, np.ones(pad)],
                 np.r_[starts, np.zeros(pad, np.int64)],
                 np.zeros(K),
                 np.r_[self.model.initial[starts], np.zeros(pad)],
@@ -432,7 +439,7 @@ class TabularVectorEnv(_BatchedEnv):
         self._cdf_cols = (
             [np.ascontiguousarray(self._cdf_rows[:, j]) for j in range(K - 1)] if K <= 4 else None
         )
-        self._starts_live = not single._terminal[starts].any()
+        self._starts_live = not tb.terminal[starts].any()
         # every copy has every info key: one read-only all-true "_key" mask serves them all
         self._everyone = np.ones(self.num_envs, bool)
         self._everyone.setflags(write=False)
@@ -450,7 +457,6 @@ class TabularVectorEnv(_BatchedEnv):
             a = _check_actions(a, self.num_envs, self._A)
         elif a.view(np.uint64).max() >= self._A:  # negative actions wrap to huge ones
             _check_actions(a, self.num_envs, self._A)  # raises, naming the copy
-        single = self.single
         back = self.needs_reset
         resets = back.any()
         row = self.s * self._A + a
@@ -474,13 +480,14 @@ class TabularVectorEnv(_BatchedEnv):
         t = self._next_flat[idx]
         reward = self._rew_flat[idx]
         prob = self._prob_flat[idx]
-        terminated = single._terminal[t]
+        terminated = self._terminal[t]
         if resets:
             if self._reset_row is None:  # these copies reset instead of the step above
-                start = single._init_states[np.searchsorted(single._init_cdf, u[back], "right")]
+                tb = self.tables
+                start = tb.init_states[np.searchsorted(tb.init_cdf, u[back], "right")]
                 t[back], reward[back] = start, 0.0
                 prob[back] = self.model.initial[start]
-                terminated = single._terminal[t]
+                terminated = self._terminal[t]
             if not self._starts_live:  # a start in a terminal state does not end a reset
                 terminated &= ~back
             self.elapsed[back] = -1
@@ -492,8 +499,8 @@ class TabularVectorEnv(_BatchedEnv):
         self.needs_reset = terminated | truncated
         self.s = t
         info = {"prob": prob, "_prob": self._everyone}
-        if single._masked:
-            info["action_mask"] = single._masks[t]
+        if self.tables.masked:
+            info["action_mask"] = self.tables.action_mask[t]
             info["_action_mask"] = self._everyone
         return t.copy(), reward, terminated, truncated, info
 
@@ -502,8 +509,8 @@ class TabularVectorEnv(_BatchedEnv):
 
     def _info(self, rows: NDArray[np.intp], prob: NDArray[np.float64]) -> dict[str, NDArray]:
         out = {"prob": prob}
-        if self.single._masked:
-            out["action_mask"] = self.single._masks[self.s[rows]]
+        if self.tables.masked:
+            out["action_mask"] = self.tables.action_mask[self.s[rows]]
         return out
 
     def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
@@ -512,23 +519,22 @@ class TabularVectorEnv(_BatchedEnv):
             self.s[rows] = start
             return self._info(rows, np.ones(rows.size))
         u = self.streams.take(rows, 1)[:, 0]
-        single = self.single
-        i = np.searchsorted(single._init_cdf, u, side="right")
-        self.s[rows] = single._init_states[i]
+        i = np.searchsorted(self.tables.init_cdf, u, side="right")
+        self.s[rows] = self.tables.init_states[i]
         return self._info(rows, self.model.initial[self.s[rows]])
 
     def _step(
         self, rows: NDArray[np.intp], a: NDArray, reward: NDArray, terminated: NDArray
     ) -> dict[str, NDArray]:
-        single = self.single
+        tb = self.tables
         s = self.s[rows]
         u = self.streams.take(rows, 1)
-        k = (single._cdf[s, a] <= u).sum(axis=1)  # = searchsorted(cdf row, u, "right")
-        t = single._next[s, a, k]
-        reward[rows] = single._rew[s, a, k]
-        terminated[rows] = single._terminal[t]
+        k = (tb.cdf[s, a] <= u).sum(axis=1)  # = searchsorted(cdf row, u, "right")
+        t = tb.next_state[s, a, k]
+        reward[rows] = tb.reward[s, a, k]
+        terminated[rows] = tb.terminal[t]
         self.s[rows] = t
-        return self._info(rows, single._prob[s, a, k])
+        return self._info(rows, tb.prob[s, a, k])
 
     def _render_copy(self, i: int) -> Any:
         self.single.s = int(self.s[i])
@@ -558,7 +564,7 @@ class KArmedBanditVectorEnv(_BatchedEnv):
             most_per_call=single.k,
         )
         self.k = single.k
-        self.q = np.tile(single._q, (self.num_envs, 1))
+        self.q = np.tile(single.q_star, (self.num_envs, 1))
         self._best = self.q.max(axis=1)
         self.t = np.zeros(self.num_envs, np.int64)
         self._all = np.arange(self.num_envs)
@@ -601,10 +607,10 @@ class KArmedBanditVectorEnv(_BatchedEnv):
 
     def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
         b = self.single
-        if b._fixed is None:
+        if b.fixed_q_star is None:
             self.q[rows] = b.q_mean + b.q_std * self.streams.take(rows, self.k)
         else:
-            self.q[rows] = b._fixed
+            self.q[rows] = b.fixed_q_star
         self.t[rows] = 0
         self._best = self.q.max(axis=1)
         return {}
@@ -627,8 +633,7 @@ class KArmedBanditVectorEnv(_BatchedEnv):
         return self.t[rows] >= self.single.steps
 
     def _render_copy(self, i: int) -> Any:
-        self.single._q, self.single._t = self.q[i].copy(), int(self.t[i])
-        return self.single.render()
+        return self.single.render_task(self.q[i], int(self.t[i]))
 
 
 class GridWorldVectorEnv(TabularVectorEnv):

@@ -217,3 +217,45 @@ def test_the_sb3_adapter_passes_reset_options_and_keeps_reset_infos():
         ours.step(actions), theirs.step(actions)
         for x, y in zip(inner.reset_infos, theirs.reset_infos, strict=True):
             _same_infos(x, y)
+
+
+def test_each_bandit_copy_renders_as_a_single_env_in_its_place():
+    kwargs = {"k": 4, "steps": 5, "walk_std": 0.5}
+    envs = gym.make_vec(
+        "RLBasics/KArmedBandit-v0", num_envs=3, render_mode="ansi", max_episode_steps=None, **kwargs
+    )
+    singles = [gym.make("RLBasics/KArmedBandit-v0", render_mode="ansi", **kwargs) for _ in range(3)]
+    envs.reset(seed=4)
+    for i, e in enumerate(singles):
+        e.reset(seed=4 + i)
+    for a in [0, 3, 1, 2]:  # four pulls of five: no copy resets, every task walks
+        envs.step(np.full(3, a))
+        for e in singles:
+            e.step(a)
+        frames = envs.render()
+        assert frames == tuple(e.render() for e in singles)
+        assert all(f"pull {1 + [0, 3, 1, 2].index(a)}/5" in f for f in frames)
+    # the copies' tasks differ, and drawing one leaves the single env's task alone
+    assert len(set(frames)) == 3
+    inner = envs.unwrapped
+    before = inner.single.q_star
+    inner.render()
+    np.testing.assert_array_equal(inner.single.q_star, before)
+
+
+def test_render_task_and_fixed_q_star():
+    env = gym.make("RLBasics/KArmedBandit-v0", k=3, render_mode="ansi").unwrapped
+    assert env.fixed_q_star is None
+    assert env.render_task([0.5, -1.0, 2.0], 7) == (
+        "pull 7/1000  q*: +0.50 -1.00 +2.00  best arm 2\n"
+    )
+    with pytest.raises(ValueError, match=r"q_star must have shape \(3,\), got \(2,\)"):
+        env.render_task([0.0, 1.0], 0)
+    with pytest.raises(ValueError, match="pulls must be a non-negative integer, got -1"):
+        env.render_task([0.0, 1.0, 2.0], -1)
+    fixed = gym.make("RLBasics/KArmedBandit-v0", k=3, q_star=[0.0, 1.0, 0.5]).unwrapped
+    np.testing.assert_array_equal(fixed.fixed_q_star, [0.0, 1.0, 0.5])
+    with pytest.raises(ValueError, match="read-only"):
+        fixed.fixed_q_star[0] = 9.0
+    fixed.reset(seed=0)
+    np.testing.assert_array_equal(fixed.q_star, fixed.fixed_q_star)

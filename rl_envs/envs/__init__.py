@@ -8,6 +8,7 @@ from rl_envs.envs.gridworld import GridWorldEnv, gridworld_model
 from rl_envs.envs.linear_quadratic import LinearQuadraticEnv, LQSystem
 from rl_envs.envs.recycling_robot import RecyclingRobotEnv, recycling_robot_model
 from rl_envs.envs.robot_room import RobotRoomEnv, robot_room_model
+from rl_envs.envs.sampling import SamplingTables
 from rl_envs.envs.three_state_mdp import (
     ThreeStateMDPEnv,
     markov_chain_model,
@@ -24,6 +25,7 @@ __all__ = [
     "LinearQuadraticEnv",
     "RecyclingRobotEnv",
     "RobotRoomEnv",
+    "SamplingTables",
     "TabularEnv",
     "ThreeStateMDPEnv",
     "TicTacToeEnv",

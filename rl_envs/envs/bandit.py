@@ -8,7 +8,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.checks import check_int, check_real
 from rl_envs.envs.base import check_action, check_options, check_render_mode, check_reward
@@ -123,6 +123,12 @@ class KArmedBanditEnv(gym.Env[int, int]):
         """An arm with the largest true value (the lowest index among ties)."""
         return int(np.argmax(self._q))
 
+    @property
+    def fixed_q_star(self) -> NDArray[np.float64] | None:
+        """The task every reset restores (the ``q_star`` argument, read-only), or ``None``
+        when every reset draws a new one."""
+        return self._fixed
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[int, dict[str, Any]]:
@@ -147,20 +153,31 @@ class KArmedBanditEnv(gym.Env[int, int]):
         return 0, reward, False, self._t >= self.steps, info
 
     def render(self) -> str | NDArray[np.uint8] | None:
+        return self.render_task(self._q, self._t)
+
+    def render_task(self, q_star: ArrayLike, pulls: int) -> str | NDArray[np.uint8] | None:
+        """What :meth:`render` shows for the task ``q_star`` (``k`` values) after ``pulls``
+        pulls: ``render()`` is ``render_task(self.q_star, pulls made)``; the vector env
+        draws each of its copies with it."""
+        q = np.asarray(q_star, dtype=np.float64)
+        if q.shape != (self.k,):
+            raise ValueError(f"q_star must have shape ({self.k},), got {q.shape}")
+        pulls = check_int("pulls", pulls, low=0)
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode")
             return None
+        best = int(np.argmax(q))
         if self.render_mode == "ansi":
-            values = " ".join(f"{v:+.2f}" for v in self._q)
-            return f"pull {self._t}/{self.steps}  q*: {values}  best arm {self.optimal_action}\n"
+            values = " ".join(f"{v:+.2f}" for v in q)
+            return f"pull {pulls}/{self.steps}  q*: {values}  best arm {best}\n"
         # one bar per arm around a zero line; the best arm in green
         h, w = 64, 12
         img = np.full((h, w * self.k, 3), 255, dtype=np.uint8)
-        scale = (h / 2 - 2) / max(1e-9, np.abs(self._q).max())
+        scale = (h / 2 - 2) / max(1e-9, np.abs(q).max())
         mid = h // 2
-        for a, v in enumerate(self._q):
+        for a, v in enumerate(q):
             top, bottom = sorted((mid, round(mid - v * scale)))
-            colour = (80, 170, 80) if a == self.optimal_action else (90, 120, 200)
+            colour = (80, 170, 80) if a == best else (90, 120, 200)
             img[top : bottom + 1, a * w + 2 : (a + 1) * w - 2] = colour
         img[mid, :] = 0
         return img

@@ -5,7 +5,6 @@ from __future__ import annotations
 import bisect
 import operator
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -16,11 +15,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.checks import check_gamma, check_int, check_real
 from rl_envs.envs.grid import GridLayout
+from rl_envs.envs.sampling import ROW_LISTS_MAX as ROW_LISTS_MAX  # its old home, re-exported
+from rl_envs.envs.sampling import SamplingTables
 from rl_envs.model import TabularModel, check_finite
-
-#: Models with at most this many (s, a, successor) table entries also keep them as Python
-#: lists, which ``step`` reads faster than numpy arrays.
-ROW_LISTS_MAX = 2**20
 
 
 class TabularEnv(gym.Env[int, int]):
@@ -29,13 +26,16 @@ class TabularEnv(gym.Env[int, int]):
     Subclasses build the model (with a pure ``*_model`` function) and a :class:`GridLayout`
     for rendering and :meth:`to_grid` (or ``None`` and their own ``render``, when states
     are not cells of a room); this class does the sampling. ``step`` draws one
-    uniform number from ``self.np_random`` and looks it up in precomputed cumulative
-    successor rows, so the dynamics the solvers read are exactly the dynamics sampled.
+    uniform number from ``self.np_random`` and looks it up in the model's
+    :class:`~rl_envs.envs.sampling.SamplingTables` (cumulative successor rows), so the
+    dynamics the solvers read are exactly the dynamics sampled.
 
     Attributes:
         model: the exact :class:`TabularModel` (through wrappers: ``env.unwrapped.model``).
         gamma: the textbook discount of the task.
         layout: the :class:`GridLayout` of the picture, or ``None``.
+        s: the current state.
+        tables: what ``reset`` and ``step`` sample, ``SamplingTables.of(model)``.
 
     ``info`` holds ``prob``, the probability of the transition or start state just
     sampled, and, for models with state-dependent action sets, ``action_mask``: the actions
@@ -76,24 +76,30 @@ class TabularEnv(gym.Env[int, int]):
         self.observation_space = spaces.Discrete(model.n_states)
         self.action_space = spaces.Discrete(model.n_actions)
         self._n_actions = model.n_actions
-        self._prepare_sampler(model)
+        self._use(SamplingTables.of(model))
         self.s = int(np.flatnonzero(model.initial)[0])
 
-    def _prepare_sampler(self, model: TabularModel) -> None:
-        tables = _sampling_tables(model)
-        self._cdf, self._next, self._prob, self._rew = (
-            tables.cdf,
-            tables.next,
-            tables.prob,
-            tables.rew,
-        )
+    def _use(self, tables: SamplingTables) -> None:
         self._tables = tables
-        self._rows: list | None = None  # Python-list rows, built on the first step
-        self._terminal = np.asarray(model.terminal)  # a plain read-only view: fast to index
-        self._masks = np.asarray(model.action_mask)
-        self._masked = bool((~model.action_mask).any())
-        self._init_states = tables.init_states
-        self._init_cdf = tables.init_cdf
+        self._rows: list | None = None  # the tables' Python-list rows, taken on the first step
+        self._masked = tables.masked
+
+    @property
+    def tables(self) -> SamplingTables:
+        """What ``reset`` and ``step`` sample: ``SamplingTables.of(self.model)``, shared by
+        every env (single or vector) of the same model."""
+        return self._tables
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the tables belong to the model: an unpickled env derives them from its own model
+        state = self.__dict__.copy()
+        for name in ("_tables", "_rows", "_terminal_list"):
+            state.pop(name, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._use(SamplingTables.of(self.model))
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(
@@ -104,8 +110,9 @@ class TabularEnv(gym.Env[int, int]):
         if start is not None:  # exploring starts (Monte Carlo ES) begin anywhere
             self.s = start
             return self.s, self._info(1.0)
-        i = int(np.searchsorted(self._init_cdf, self.np_random.random(), side="right"))
-        self.s = int(self._init_states[i])
+        tables = self._tables
+        i = int(np.searchsorted(tables.init_cdf, self.np_random.random(), side="right"))
+        self.s = int(tables.init_states[i])
         return self.s, self._info(float(self.model.initial[self.s]))
 
     def start_state(self, options: dict[str, Any] | None) -> int | None:
@@ -116,24 +123,25 @@ class TabularEnv(gym.Env[int, int]):
 
     def _info(self, prob: float) -> dict[str, Any]:
         if self._masked:
-            return {"prob": prob, "action_mask": self._masks[self.s].copy()}
+            return {"prob": prob, "action_mask": self._tables.action_mask[self.s].copy()}
         return {"prob": prob}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
         a = check_action(action, self._n_actions)
         s = self.s
         u = self.np_random.random()
-        if self._rows is None and self._tables.small:
-            self._rows, self._terminal_list = self._tables.rows()
+        if self._rows is None and self._tables.fits_row_lists:
+            self._rows, self._terminal_list = self._tables.row_lists
         if self._rows is not None:  # Python lists: a scalar lookup costs no numpy call
             cdf, nxt, rew, prob = self._rows[s * self._n_actions + a]
             k = bisect.bisect_right(cdf, u) if len(cdf) > 1 else 0
             t, r, p = nxt[k], rew[k], prob[k]
             terminated = self._terminal_list[t]
         else:
-            k = int(np.searchsorted(self._cdf[s, a], u, side="right"))
-            t, r, p = int(self._next[s, a, k]), float(self._rew[s, a, k]), self._prob[s, a, k]
-            terminated = bool(self._terminal[t])
+            tb = self._tables
+            k = int(np.searchsorted(tb.cdf[s, a], u, side="right"))
+            t, r, p = int(tb.next_state[s, a, k]), float(tb.reward[s, a, k]), tb.prob[s, a, k]
+            terminated = bool(tb.terminal[t])
         self.s = t
         return t, r, terminated, False, self._info(float(p))
 
@@ -153,82 +161,13 @@ class TabularEnv(gym.Env[int, int]):
     # ------------------------------------------------------------------ extras
     def action_masks(self) -> NDArray[np.bool_]:
         """Available actions in the current state (sb3-contrib's MaskablePPO reads this)."""
-        return self._masks[self.s].copy()
+        return self._tables.action_mask[self.s].copy()
 
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""
         if self.layout is None:
             raise TypeError(f"{type(self).__name__}'s states are not cells of a grid")
         return self.layout.to_grid(values)
-
-
-@dataclass(frozen=True, eq=False)
-class _Tables:
-    """What ``step`` and ``reset`` sample from, derived once per model.
-
-    Each (s, a) row keeps its successors sorted by decreasing probability (ties by state
-    index), padded to K = the largest number of successors of any row, with a cumulative
-    distribution to search; from the last positive entry on the cdf is exactly 1, so
-    rounding can never make a draw u < 1 fall past it onto a padding entry. Built from the
-    model's CSR transitions: a sparse model costs memory in proportion to its non-zeros.
-    """
-
-    cdf: NDArray[np.float64]  # (S, A, K)
-    next: NDArray[np.int64]
-    prob: NDArray[np.float64]
-    rew: NDArray[np.float64]
-    counts: NDArray[np.int64]  # (S·A,) successors per row
-    init_states: NDArray[np.int64]
-    init_cdf: NDArray[np.float64]
-    terminal: NDArray[np.bool_]
-    cache: dict = field(default_factory=dict)
-
-    @property
-    def small(self) -> bool:
-        return self.cdf.size <= ROW_LISTS_MAX
-
-    def rows(self) -> tuple[list[tuple[list, list, list, list]], list[bool]]:
-        """The tables as Python lists, one ``(cdf, next, reward, prob)`` per (s, a) row."""
-        if "rows" not in self.cache:
-            S, A, K = self.cdf.shape
-            cols = [
-                x.reshape(S * A, K).tolist() for x in (self.cdf, self.next, self.rew, self.prob)
-            ]
-            rows = [
-                (c[:n], t[:n], r[:n], p[:n])
-                for c, t, r, p, n in zip(*cols, self.counts.tolist(), strict=True)
-            ]
-            self.cache["rows"] = (rows, self.terminal.tolist())
-        return self.cache["rows"]
-
-
-def _sampling_tables(model: TabularModel) -> _Tables:
-    cached = model.__dict__.get("_sampling_tables")
-    if cached is not None:
-        return cached
-    S, A = model.n_states, model.n_actions
-    indptr, nxt, prob, rew = model.transitions()
-    counts = np.diff(indptr)
-    K = int(counts.max())
-    rows = np.repeat(np.arange(S * A), counts)
-    order = np.lexsort((nxt, -prob, rows))  # grouped by row, as in the CSR
-    col = np.arange(rows.size) - indptr[rows]
-    shape = (S * A, K)
-    nxt_k, prob_k, rew_k = np.zeros(shape, np.int64), np.zeros(shape), np.zeros(shape)
-    nxt_k[rows, col] = nxt[order]
-    prob_k[rows, col] = prob[order]
-    rew_k[rows, col] = rew[order]
-    cdf = np.cumsum(prob_k, axis=1)
-    cdf[np.arange(K)[None, :] >= (counts - 1)[:, None]] = 1.0
-    init = np.flatnonzero(model.initial)
-    init_cdf = np.cumsum(model.initial[init])
-    init_cdf[-1] = 1.0
-    arrays = [x.reshape(S, A, K) for x in (cdf, nxt_k, prob_k, rew_k)]
-    for x in (*arrays, counts, init, init_cdf):
-        x.setflags(write=False)
-    tables = _Tables(*arrays, counts, init, init_cdf, model.terminal)
-    model.__dict__["_sampling_tables"] = tables  # derived from a read-only model: shareable
-    return tables
 
 
 def check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> None:

@@ -39,6 +39,13 @@ def cliff_room_model(
     :data:`~rl_envs.envs.grid.MAX_BUILD_BYTES`, 4 GiB; ``None``: no bound) is refused
     before anything is allocated (:meth:`~rl_envs.envs.grid.GridLayout.parse`).
     """
+    return _cliff_room(desc, step_reward=step_reward, red_reward=red_reward, max_bytes=max_bytes)[0]
+
+
+def _cliff_room(
+    desc: Sequence[str], *, step_reward: float, red_reward: float, max_bytes: int | None
+) -> tuple[TabularModel, GridLayout]:
+    """:func:`cliff_room_model` and the layout it parsed ``desc`` into (the env keeps both)."""
     step_reward = check_reward("step_reward", step_reward)
     red_reward = check_reward("red_reward", red_reward)
     layout = GridLayout.parse(desc, allowed=_ALLOWED, outcomes=1, max_bytes=max_bytes)
@@ -51,9 +58,10 @@ def cliff_room_model(
     nxt, _ = layout.moves()
     cost = np.where(layout.chars == "R", red_reward, step_reward)
     initial = (layout.chars == "S").astype(float)
-    return layout.model(
+    model = layout.model(
         nxt[:, :, None], 1.0, cost[nxt][:, :, None], terminal=layout.chars == "G", initial=initial
     )
+    return model, layout
 
 
 class CliffRoomEnv(TabularEnv):
@@ -135,9 +143,7 @@ class CliffRoomEnv(TabularEnv):
         render_mode: str | None = None,
         max_bytes: int | None = MAX_BUILD_BYTES,
     ) -> None:
-        model = cliff_room_model(
+        model, layout = _cliff_room(
             desc, step_reward=step_reward, red_reward=red_reward, max_bytes=max_bytes
         )
-        super().__init__(
-            model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma, render_mode=render_mode
-        )
+        super().__init__(model, layout, gamma=gamma, render_mode=render_mode)

@@ -40,6 +40,24 @@ def gridworld_model(
     :data:`~rl_envs.envs.grid.MAX_BUILD_BYTES`, 4 GiB; ``None``: no bound) is refused
     before anything is allocated (:meth:`~rl_envs.envs.grid.GridLayout.parse`).
     """
+    return _gridworld(
+        desc,
+        a_reward=a_reward,
+        b_reward=b_reward,
+        off_grid_reward=off_grid_reward,
+        max_bytes=max_bytes,
+    )[0]
+
+
+def _gridworld(
+    desc: Sequence[str],
+    *,
+    a_reward: float,
+    b_reward: float,
+    off_grid_reward: float,
+    max_bytes: int | None,
+) -> tuple[TabularModel, GridLayout]:
+    """:func:`gridworld_model` and the layout it parsed ``desc`` into (the env keeps both)."""
     a_reward = check_reward("a_reward", a_reward)
     b_reward = check_reward("b_reward", b_reward)
     off_grid_reward = check_reward("off_grid_reward", off_grid_reward)
@@ -58,13 +76,14 @@ def gridworld_model(
         for s, t in zip(layout.states_with(src), layout.states_with(dst), strict=True):
             nxt[s] = t
             rew[s] = float(value)
-    return layout.model(
+    model = layout.model(
         nxt[:, :, None],
         1.0,
         rew[:, :, None],
         terminal=np.zeros(S, bool),
         initial=np.full(S, 1.0 / S),
     )
+    return model, layout
 
 
 class GridWorldEnv(TabularEnv):
@@ -133,13 +152,11 @@ class GridWorldEnv(TabularEnv):
         render_mode: str | None = None,
         max_bytes: int | None = MAX_BUILD_BYTES,
     ) -> None:
-        model = gridworld_model(
+        model, layout = _gridworld(
             desc,
             a_reward=a_reward,
             b_reward=b_reward,
             off_grid_reward=off_grid_reward,
             max_bytes=max_bytes,
         )
-        super().__init__(
-            model, GridLayout.parse(desc, allowed=".#AaBb"), gamma=gamma, render_mode=render_mode
-        )
+        super().__init__(model, layout, gamma=gamma, render_mode=render_mode)

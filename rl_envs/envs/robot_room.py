@@ -41,6 +41,26 @@ def robot_room_model(
     :data:`~rl_envs.envs.grid.MAX_BUILD_BYTES`, 4 GiB; ``None``: no bound) is refused
     before anything is allocated (:meth:`~rl_envs.envs.grid.GridLayout.parse`).
     """
+    return _robot_room(
+        desc,
+        step_reward=step_reward,
+        goal_reward=goal_reward,
+        pit_reward=pit_reward,
+        p_intended=p_intended,
+        max_bytes=max_bytes,
+    )[0]
+
+
+def _robot_room(
+    desc: Sequence[str],
+    *,
+    step_reward: float,
+    goal_reward: float,
+    pit_reward: float,
+    p_intended: float,
+    max_bytes: int | None,
+) -> tuple[TabularModel, GridLayout]:
+    """:func:`robot_room_model` and the layout it parsed ``desc`` into (the env keeps both)."""
     p_intended = check_range("p_intended", p_intended, 0.0, 1.0)
     step_reward = check_reward("step_reward", step_reward)
     goal_reward = check_reward("goal_reward", goal_reward)
@@ -63,13 +83,14 @@ def robot_room_model(
     turned = [(np.arange(4) + turn) % 4 for turn in (0, 1, -1)]
     t = np.stack([nxt[:, cols] for cols in turned], axis=2)
     del nxt
-    return layout.model(
+    model = layout.model(
         t,
         np.array([p_intended, p_side, p_side]),
         step_reward + bonus[t],
         terminal=np.isin(layout.chars, ["+", "-"]),
         initial=(layout.chars == "S").astype(float),
     )
+    return model, layout
 
 
 class RobotRoomEnv(TabularEnv):
@@ -145,7 +166,7 @@ class RobotRoomEnv(TabularEnv):
         render_mode: str | None = None,
         max_bytes: int | None = MAX_BUILD_BYTES,
     ) -> None:
-        model = robot_room_model(
+        model, layout = _robot_room(
             desc,
             step_reward=step_reward,
             goal_reward=goal_reward,
@@ -153,6 +174,4 @@ class RobotRoomEnv(TabularEnv):
             p_intended=p_intended,
             max_bytes=max_bytes,
         )
-        super().__init__(
-            model, GridLayout.parse(desc, allowed=_ALLOWED), gamma=gamma, render_mode=render_mode
-        )
+        super().__init__(model, layout, gamma=gamma, render_mode=render_mode)

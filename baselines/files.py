@@ -1,4 +1,5 @@
-"""Files the learners write: one atomic, durable writer and one check of an output folder.
+"""Files the learners write: one atomic, durable writer, one check of an output folder and
+one JSON writer.
 
 A leaf of :mod:`baselines` (it imports nothing from it), so that ``compare``, ``report``,
 ``sweep`` and the CLI share one writer instead of each keeping its own.
@@ -7,12 +8,15 @@ A leaf of :mod:`baselines` (it imports nothing from it), so that ``compare``, ``
 from __future__ import annotations
 
 import contextlib
+import json
+import math
 import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-__all__ = ["atomic_write", "check_writable", "write_text"]
+__all__ = ["atomic_write", "check_writable", "jsonable", "to_json", "write_text"]
 
 
 def check_writable(out: str | Path) -> Path:
@@ -71,3 +75,29 @@ def atomic_write(
 def write_text(path: Path, text: str, *, temp_suffix: str | None = None) -> None:
     """:func:`atomic_write` of ``text`` (UTF-8)."""
     atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"), temp_suffix=temp_suffix)
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` itself if JSON holds it as it is (str, int, float, bool, list, dict or
+    None), else ``str(value)``: a hyperparameter such as a class, a function or a tuple is
+    recorded as its text (``(4, 'step')``). Lists and dicts are not looked into."""
+    return value if isinstance(value, str | int | float | bool | list | dict | None) else str(value)
+
+
+def _finite(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {key: _finite(value) for key, value in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(value) for value in obj]
+    return obj
+
+
+def to_json(obj: Any, **dumps: Any) -> str:
+    """``json.dumps(obj, **dumps)`` with every non-finite float (NaN, inf, -inf) in ``obj``,
+    at any depth of its dicts, lists and tuples, written as ``null``. ``json.dumps`` alone
+    writes ``NaN`` and ``Infinity``, which are not JSON: parsers other than Python's refuse
+    them. numpy's float64 is a ``float``; arrays and other numpy scalars raise TypeError,
+    as in ``json.dumps``: give their ``.tolist()``."""
+    return json.dumps(_finite(obj), allow_nan=False, **dumps)

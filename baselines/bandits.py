@@ -330,41 +330,13 @@ def run_testbed(
         way_past="use fewer runs or steps (the book: 2,000 x 1,000), or pass run_testbed "
         "a larger max_bytes= (None: no bound)",
     )
-    if window is None:
-        window = max(1, steps // 10)
-    integer = isinstance(window, int | np.integer) and not isinstance(window, bool)
-    if not integer or not 1 <= window <= steps:
-        raise ValueError(f"window must be an integer in [1, steps] = [1, {steps}], got {window!r}")
-    window = int(window)
+    window = _window(window, steps)
     task_seq, agent_seq = np.random.SeedSequence(seed).spawn(2)
     task, rng = np.random.default_rng(task_seq), np.random.default_rng(agent_seq)
-    if q_star is None:  # all arrays are (k, runs): column reductions are the fast ones
-        q = env["q_mean"] + env["q_std"] * task.standard_normal((k, runs))
-    else:
-        q = np.array(q_star, dtype=np.float64).T.copy()
-        if q.shape != (k, runs) or not np.isfinite(q).all():
-            raise ValueError(f"q_star must be a finite (runs, k) = ({runs}, {k}) array")
+    q = _tasks(q_star, env, task, runs)  # (k, runs): column reductions are the fast ones
     agent = _GradientBandit(k, runs, p) if method == "gradient" else _ActionValues(k, runs, p)
-    columns = np.arange(runs)
-    best = q.max(axis=0)
     q_first = q.T.copy()
-    rewards = np.empty((steps, runs))
-    optimal = np.empty((steps, runs), dtype=bool)
-    actions = np.empty((steps, runs), dtype=np.intp) if record_pulls else None
-    for t in range(1, steps + 1):
-        a = agent.act(t, rng)
-        if actions is not None:
-            actions[t - 1] = a
-        flat = a * runs + columns
-        q_a = q.reshape(-1)[flat]
-        R = q_a + env["reward_std"] * task.standard_normal(runs)
-        agent.learn(flat, a, R, t)
-        rewards[t - 1] = R
-        optimal[t - 1] = q_a == best
-        if env["walk_std"] > 0:
-            q += env["walk_std"] * task.standard_normal((k, runs))
-            best = q.max(axis=0)
-
+    rewards, optimal, actions = _play(agent, q, env, task, rng, steps, record_pulls)
     se = np.sqrt(runs)
     return TestbedResult(
         method=method,
@@ -384,9 +356,65 @@ def run_testbed(
     )
 
 
+def _window(window: Any, steps: int) -> int:
+    """How many final steps the per-run averages cover (default: the last 10%)."""
+    if window is None:
+        return max(1, steps // 10)
+    integer = isinstance(window, int | np.integer) and not isinstance(window, bool)
+    if not integer or not 1 <= window <= steps:
+        raise ValueError(f"window must be an integer in [1, steps] = [1, {steps}], got {window!r}")
+    return int(window)
+
+
+def _tasks(
+    q_star: ArrayLike | None, env: dict[str, Any], task: np.random.Generator, runs: int
+) -> NDArray[np.float64]:
+    """The tasks' true values, (k, runs): drawn from the task stream, or the given ones."""
+    k = env["k"]
+    if q_star is None:
+        return env["q_mean"] + env["q_std"] * task.standard_normal((k, runs))
+    q = np.array(q_star, dtype=np.float64).T.copy()
+    if q.shape != (k, runs) or not np.isfinite(q).all():
+        raise ValueError(f"q_star must be a finite (runs, k) = ({runs}, {k}) array")
+    return q
+
+
+def _play(
+    agent: Any,
+    q: NDArray[np.float64],
+    env: dict[str, Any],
+    task: np.random.Generator,
+    rng: np.random.Generator,
+    steps: int,
+    record_pulls: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.intp] | None]:
+    """Every run's ``steps`` pulls in lockstep: rewards and optimal-arm flags (steps, runs),
+    and the arms pulled if ``record_pulls``. ``q`` drifts in place when ``walk_std`` > 0."""
+    runs = q.shape[1]
+    columns = np.arange(runs)
+    best = q.max(axis=0)
+    rewards = np.empty((steps, runs))
+    optimal = np.empty((steps, runs), dtype=bool)
+    actions = np.empty((steps, runs), dtype=np.intp) if record_pulls else None
+    for t in range(1, steps + 1):
+        a = agent.act(t, rng)
+        if actions is not None:
+            actions[t - 1] = a
+        flat = a * runs + columns
+        q_a = q.reshape(-1)[flat]
+        R = q_a + env["reward_std"] * task.standard_normal(runs)
+        agent.learn(flat, a, R, t)
+        rewards[t - 1] = R
+        optimal[t - 1] = q_a == best
+        if env["walk_std"] > 0:
+            q += env["walk_std"] * task.standard_normal(q.shape)
+            best = q.max(axis=0)
+    return rewards, optimal, actions
+
+
 # ---------------------------------------------------------------------------- figures
 @dataclass(frozen=True)
-class Curve:
+class Method:
     """One line of a figure: a method with its parameters (``run_testbed`` keywords)."""
 
     label: str
@@ -401,7 +429,7 @@ class FigureSpec:
 
     number: str
     title: str
-    curves: tuple[Curve, ...] = ()
+    curves: tuple[Method, ...] = ()
     panels: tuple[str, ...] = ("average_reward", "optimal_action")
     env: dict[str, Any] = field(default_factory=dict)
     # family label -> (method, fixed params, swept keyword, exponents of 2)
@@ -415,21 +443,21 @@ FIGURES: dict[str, FigureSpec] = {
         "2.2",
         "ε-greedy action-value methods with sample averages",
         (
-            Curve("ε = 0 (greedy)", "epsilon-greedy", {"epsilon": 0.0}),
-            Curve("ε = 0.01", "epsilon-greedy", {"epsilon": 0.01}),
-            Curve("ε = 0.1", "epsilon-greedy", {"epsilon": 0.1}),
+            Method("ε = 0 (greedy)", "epsilon-greedy", {"epsilon": 0.0}),
+            Method("ε = 0.01", "epsilon-greedy", {"epsilon": 0.01}),
+            Method("ε = 0.1", "epsilon-greedy", {"epsilon": 0.1}),
         ),
     ),
     "2.3": FigureSpec(
         "2.3",
         "optimistic initial values (α = 0.1)",
         (
-            Curve(
+            Method(
                 "optimistic, greedy: Q₁ = 5, ε = 0",
                 "epsilon-greedy",
                 {"epsilon": 0.0, "initial": 5.0, "alpha": 0.1},
             ),
-            Curve(
+            Method(
                 "realistic, ε-greedy: Q₁ = 0, ε = 0.1",
                 "epsilon-greedy",
                 {"epsilon": 0.1, "initial": 0.0, "alpha": 0.1},
@@ -440,18 +468,18 @@ FIGURES: dict[str, FigureSpec] = {
         "2.4",
         "upper-confidence-bound action selection",
         (
-            Curve("UCB c = 2", "ucb", {"c": 2.0}),
-            Curve("ε-greedy ε = 0.1", "epsilon-greedy", {"epsilon": 0.1}),
+            Method("UCB c = 2", "ucb", {"c": 2.0}),
+            Method("ε-greedy ε = 0.1", "epsilon-greedy", {"epsilon": 0.1}),
         ),
     ),
     "2.5": FigureSpec(
         "2.5",
         "gradient bandit, q*(a) drawn around +4",
         (
-            Curve("α = 0.1, with baseline", "gradient", {"alpha": 0.1, "baseline": "exclusive"}),
-            Curve("α = 0.4, with baseline", "gradient", {"alpha": 0.4, "baseline": "exclusive"}),
-            Curve("α = 0.1, without baseline", "gradient", {"alpha": 0.1, "baseline": "none"}),
-            Curve("α = 0.4, without baseline", "gradient", {"alpha": 0.4, "baseline": "none"}),
+            Method("α = 0.1, with baseline", "gradient", {"alpha": 0.1, "baseline": "exclusive"}),
+            Method("α = 0.4, with baseline", "gradient", {"alpha": 0.4, "baseline": "exclusive"}),
+            Method("α = 0.1, without baseline", "gradient", {"alpha": 0.1, "baseline": "none"}),
+            Method("α = 0.4, without baseline", "gradient", {"alpha": 0.4, "baseline": "none"}),
         ),
         env={"q_mean": 4.0},
     ),

@@ -376,6 +376,7 @@ def cmd_lq(args: argparse.Namespace) -> int:
         from baselines import plots
         from baselines.files import to_json
         from baselines.lq import run_variants
+        from rl_envs.solvers import lq_solve
     if args.method == "ppo":
         args.env_id, args.algo, args.hyperparams, args.eval_freq, args.tasks, args.gamma = (
             "RLBasics/LinearQuadratic-v0", "ppo", None, None, None, None
@@ -392,7 +393,8 @@ def cmd_lq(args: argparse.Namespace) -> int:
     if args.out:
         out = _writable(args.out)
         png, js = out / f"lq-{args.method}.png", out / f"lq-{args.method}.json"
-        _write(png, lambda p: plots.lq_figure(runs, system, 50, p))
+        optimum = lq_solve(system, horizon=50)  # the runs' horizon (baselines.lq)
+        _write(png, lambda p: plots.lq_figure(runs, optimum, p))
         curves = {
             label: {**summaries[label], "J_curve": run.J.tolist(), "thetas": run.thetas.tolist()}
             for label, run in runs.items()

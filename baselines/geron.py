@@ -18,14 +18,13 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.tabular import q_learning
-from baselines.truth import Learned, TabularTruth, is_toy_text
+from baselines.truth import Learned, TabularTruth, is_toy_text, kind_of
 from rl_envs.checks import check_choice, check_gamma, check_int, check_seed
-from rl_envs.envs.base import TabularEnv
 from rl_envs.solvers import action_values
 
 
 @dataclass(frozen=True)
-class Curve:
+class ErrorCurve:
     """One learner's exact error: ``x`` (sweeps or env steps) and ``error`` (max |Q̂ − q*|)."""
 
     label: str
@@ -39,8 +38,8 @@ class ErrorCurves:
     env_id: str
     gamma: float
     Q_star: np.ndarray
-    sweeps: Curve
-    learners: list[Curve]
+    sweeps: ErrorCurve
+    learners: list[ErrorCurve]
 
 
 def _q_error(truth: TabularTruth, Q: np.ndarray) -> float:
@@ -75,7 +74,7 @@ def error_curves(
     dqn = check_choice("dqn", dqn, (True, False))
     gamma = None if gamma is None else check_gamma(gamma)
     env = gym.make(env_id)
-    if not (isinstance(env.unwrapped, TabularEnv) or is_toy_text(env)):
+    if kind_of(env) != "tabular":
         env.close()
         raise ValueError(
             f"figure 18-9 needs a tabular env (an RLBasics one, or a gymnasium toy_text env "
@@ -93,7 +92,7 @@ def error_curves(
     for _ in range(sweeps):  # Equation 18-3, one sweep: Q <- r + γ P max_a' Q
         Q = action_values(truth.model, Q.max(axis=1), gamma=truth.gamma)
         sweep_err.append(_q_error(truth, Q))
-    sweeps_curve = Curve("Q-value iteration (exact model)", list(range(sweeps + 1)), sweep_err)
+    sweeps_curve = ErrorCurve("Q-value iteration (exact model)", list(range(sweeps + 1)), sweep_err)
 
     xs: list[int] = []
     errs: list[float] = []
@@ -112,13 +111,13 @@ def error_curves(
         eval_freq=max(1, steps // points),
         **params,
     )
-    learners = [Curve("Q-learning (Géron's settings)", xs, errs, params)]
+    learners = [ErrorCurve("Q-learning (Géron's settings)", xs, errs, params)]
     if dqn:
         from baselines.compare import compare
 
         result = compare(env_id, algo="dqn", timesteps=dqn_steps, seed=seed, gamma=gamma)
         learners.append(
-            Curve(
+            ErrorCurve(
                 "DQN (SB3, shipped hyperparameters)",
                 [row["timesteps"] for row in result.curve],
                 [row["q_error_max"] for row in result.curve],

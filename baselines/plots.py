@@ -1,4 +1,9 @@
-"""PNG figures of comparisons and of the bandit testbed (matplotlib, headless)."""
+"""PNG figures of comparisons, sweeps and the bandit testbed (matplotlib, headless).
+
+The figure layer draws what it is given — comparisons, testbed and LQ runs, and the
+statistics :mod:`baselines.report` computed — and computes no statistics and solves
+nothing itself.
+"""
 
 from __future__ import annotations
 
@@ -14,16 +19,15 @@ import numpy as np
 from baselines.bandits import FigureData
 from baselines.lq import LQRun
 from baselines.truth import Judgement, TabularTruth
-from rl_envs.lq_system import LQSystem
+from rl_envs.solvers import LQSolution
 
 if TYPE_CHECKING:
-    import pandas as pd
-
-    from baselines.compare import Comparison
+    from baselines.comparison import Comparison
     from baselines.geron import ErrorCurves
+    from baselines.report import ScoreDistribution
 
 
-def _save(fig: plt.Figure, path: Path) -> None:
+def _save_figure(fig: plt.Figure, path: Path) -> None:
     """Every figure is written the same way: tight layout, PNG at 110 dpi, then closed."""
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=110)
@@ -87,7 +91,7 @@ def _panels(truth: TabularTruth, panels: list, path: Path) -> None:
     fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 0.4 + 3.2 * rows / cols))
     for ax, (title, values, actions, wrong) in zip(np.atleast_1d(axes), panels, strict=True):
         fig.colorbar(_heatmap(ax, truth, values, actions, title, wrong), ax=ax, shrink=0.8)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 def curve_figure(result: Comparison, path: Path) -> None:
@@ -109,7 +113,7 @@ def curve_figure(result: Comparison, path: Path) -> None:
     bottom.set_xlabel("environment steps")
     bottom.set_ylabel("|V̂ − V|" if "value_error_max" in result.curve[0] else "|u − u*|")
     bottom.legend(fontsize=8)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 def _score_panel(top, steps: list[int], result: Comparison) -> None:
@@ -171,7 +175,7 @@ def bandit_figure(data: FigureData, path: Path) -> None:
         ax.set_ylabel(_PANEL_LABELS[panel])
         ax.legend(fontsize=7)
     axes[0].set_title(f"Sutton & Barto Figure {spec.number}: {spec.title}", fontsize=9)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 def bandit_online_figure(result: Comparison, path: Path) -> None:
@@ -197,14 +201,14 @@ def bandit_online_figure(result: Comparison, path: Path) -> None:
     top.set_title(
         f"{result.env_id}  {result.algo}  {m['tasks']} tasks  seed {result.seed}", fontsize=9
     )
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
-def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path) -> None:
+def lq_figure(runs: dict[str, LQRun], optimum: LQSolution, path: Path) -> None:
     """Exact cost −J(θ_k) of every iterate against the optimum (a line), and the learned
-    control laws u(x) = θ1 x + θ2 against the optimal u*(x)."""
-    from rl_envs.solvers import lq_solve
-
+    control laws u(x) = θ1 x + θ2 against the optimal u*(x) of ``optimum`` (the Riccati
+    solution over the runs' horizon, :func:`rl_envs.solvers.lq_solve`)."""
+    horizon = optimum.horizon
     first = next(iter(runs.values()))
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 7))
     for label, run in runs.items():
@@ -224,8 +228,9 @@ def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path
     top.set_ylabel("exact expected cost −J(θ)")
     top.legend(fontsize=7)
     x = np.linspace(-6, 6, 121)
-    sol = lq_solve(system, horizon=horizon)
-    bottom.plot(x, sol.action(x, 0), color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)")
+    bottom.plot(
+        x, optimum.action(x, 0), color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)"
+    )
     for label, run in runs.items():
         theta = run.thetas[-1]
         if np.isfinite(run.J[-1]) and abs(theta).max() < 1e3:
@@ -235,7 +240,7 @@ def lq_figure(runs: dict[str, LQRun], system: LQSystem, horizon: int, path: Path
     bottom.set_ylabel("u(x)")
     bottom.legend(fontsize=7)
     top.set_title(f"{first.method} on deck 001's LQ system, T = {horizon}", fontsize=9)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 def control_figure(result: Comparison, path: Path) -> None:
@@ -249,7 +254,7 @@ def control_figure(result: Comparison, path: Path) -> None:
     ax.set_ylabel("u(x)")
     ax.legend(fontsize=8)
     ax.set_title(f"{result.env_id}  {result.algo}  J*/J = {m['normalized_score']:.4f}", fontsize=9)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 def error_curves_figure(data: ErrorCurves, path: Path) -> None:
@@ -267,7 +272,7 @@ def error_curves_figure(data: ErrorCurves, path: Path) -> None:
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
         ax.legend(fontsize=8)
     fig.suptitle(f"{data.env_id}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 # ---------------------------------------------------------------------------- sweeps
@@ -280,45 +285,27 @@ def _env_axes(n: int, rows: int = 1) -> tuple[plt.Figure, np.ndarray]:
     return fig, axes
 
 
-def score_distributions_figure(frame: pd.DataFrame, path: Path, *, seed: int = 0) -> None:
-    """Per env, each algo's run-score distribution: the fraction of its runs whose exact
-    normalised score is at least τ, with 95% bootstrap bands over the runs (rliable's score
-    distribution); at τ = 1 (the exact optimum) it is the fraction that scored optimally,
-    τ = 0 is uniform random."""
-    from baselines.report import bootstrap, metric_values, run_groups
-
-    groups = list(run_groups(frame))  # the summary's groups, labels and order
-    envs = list(dict.fromkeys(env_id for (env_id, _, _), _ in groups))
-    fig, axes = _env_axes(len(envs))
-    for ax, env_id in zip(axes[0], envs, strict=True):
-        scores = {}
-        for (env, algo, variant), group in groups:
-            x = metric_values(group, "normalized_score")  # NaN for failed runs
-            if env == env_id and np.isfinite(x).any():
-                scores[(algo, variant)] = x[np.isfinite(x)]
-        if not scores:
+def score_distributions_figure(distributions: list[ScoreDistribution], path: Path) -> None:
+    """Per env, each group's run-score distribution (:func:`baselines.report.
+    score_distributions`): the fraction of its runs whose exact normalised score is at least
+    τ, with its 95% bootstrap band; the exact optimum (τ = 1) and uniform random (τ = 0)
+    marked."""
+    fig, axes = _env_axes(len(distributions))
+    for ax, dist in zip(axes[0], distributions, strict=True):
+        ax.set_title(dist.env_id, fontsize=9)
+        if not dist.curves:
             ax.text(0.5, 0.5, "no policy learned (prediction)", ha="center", transform=ax.transAxes)
-            ax.set_title(env_id, fontsize=9)
             continue
-        lowest = min(float(x.min()) for x in scores.values())
-        taus = np.linspace(max(-1.0, min(0.0, lowest)), 1.0, 201)  # below −1: off the edge
-        for (algo, variant), x in scores.items():
-            point, low, high = bootstrap(
-                x[:, None],
-                lambda s, taus=taus: (s[:, 0][:, None] >= taus[None, :] - 1e-9).mean(axis=0),
-                reps=2_000,
-                seed=seed,
-            )
-            (line,) = ax.plot(taus, point, label=f"{_label(algo, variant)}  n={x.size}")
-            ax.fill_between(taus, low, high, color=line.get_color(), alpha=0.2)
+        for (algo, variant), (point, low, high, n) in dist.curves.items():
+            (line,) = ax.plot(dist.taus, point, label=f"{_label(algo, variant)}  n={n}")
+            ax.fill_between(dist.taus, low, high, color=line.get_color(), alpha=0.2)
         ax.axvline(1.0, color="k", lw=0.8, ls="--", label="exact optimum")
         ax.axvline(0.0, color="grey", lw=0.8, ls=":", label="uniform random")
         ax.set_xlabel("normalised score τ (exact)")
         ax.set_ylabel("fraction of runs with score ≥ τ")
         ax.set_ylim(-0.02, 1.02)
-        ax.set_title(env_id, fontsize=9)
         ax.legend(fontsize=7)
-    _save(fig, path)
+    _save_figure(fig, path)
 
 
 def sweep_curves_figure(curves: list, path: Path) -> None:
@@ -348,4 +335,4 @@ def sweep_curves_figure(curves: list, path: Path) -> None:
             bottom.set_yscale("log")
         bottom.set_ylabel("max |V̂ − V|, IQM (0: exact)")
         bottom.set_xlabel("environment steps")
-    _save(fig, path)
+    _save_figure(fig, path)

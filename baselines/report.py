@@ -165,7 +165,7 @@ def run_groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.D
     hyperparameters changed between sweeps into one store) are separate groups, their
     variant suffixed with the plan's id."""
     import rl_envs
-    from baselines.compare import ALGOS
+    from baselines.algos import ALGOS
 
     def rank(order: tuple[str, ...]) -> Any:
         return lambda column: column.map({v: i for i, v in enumerate(order)}).fillna(len(order))
@@ -238,6 +238,47 @@ def learning_curves(frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0) ->
                 table[:, None, :], _iqm_per_step, reps=reps, seed=seed
             )  # (runs, tasks, steps), as rliable's sample-efficiency curves
         out.append(result)
+    return out
+
+
+@dataclass(frozen=True)
+class ScoreDistribution:
+    """One env's run-score distributions (rliable's): per group, the fraction of its runs
+    whose exact normalised score is at least τ, with 95% bootstrap bands over the runs."""
+
+    env_id: str
+    taus: np.ndarray
+    #: ``(algo, variant) -> (fraction, low, high, runs)`` over :attr:`taus`; empty when no
+    #: run learned a policy (prediction learners have no score)
+    curves: dict[tuple[str, str], tuple[np.ndarray, np.ndarray, np.ndarray, int]]
+
+
+def score_distributions(
+    frame: pd.DataFrame, *, reps: int = 2_000, seed: int = 0
+) -> list[ScoreDistribution]:
+    """Per env, in the summary's order, each group's score distribution on a grid of τ from
+    min(0, the lowest score) (at least −1: below, off the edge) to 1; at τ = 1 (the exact
+    optimum) it is the fraction that scored optimally, τ = 0 is uniform random."""
+    groups = list(run_groups(frame))  # the summary's groups, labels and order
+    out = []
+    for env_id in dict.fromkeys(env for (env, _, _), _ in groups):
+        scores = {}
+        for (env, algo, variant), group in groups:
+            x = metric_values(group, "normalized_score")  # NaN for failed runs
+            if env == env_id and np.isfinite(x).any():
+                scores[(algo, variant)] = x[np.isfinite(x)]
+        lowest = min((float(x.min()) for x in scores.values()), default=0.0)
+        taus = np.linspace(max(-1.0, min(0.0, lowest)), 1.0, 201)
+        curves = {}
+        for key, x in scores.items():
+            point, low, high = bootstrap(
+                x[:, None],
+                lambda s, taus=taus: (s[:, 0][:, None] >= taus[None, :] - 1e-9).mean(axis=0),
+                reps=reps,
+                seed=seed,
+            )
+            curves[key] = (point, low, high, int(x.size))
+        out.append(ScoreDistribution(env_id, taus, curves))
     return out
 
 
@@ -360,7 +401,8 @@ def write_report(
         from baselines import plots as figures
 
         scores = out / "scores.png"
-        atomic_write(scores, lambda p: figures.score_distributions_figure(frame, p, seed=seed))
+        distributions = score_distributions(frame, reps=2_000, seed=seed)
+        atomic_write(scores, lambda p: figures.score_distributions_figure(distributions, p))
         curves = learning_curves(frame, reps=min(reps, 2_000), seed=seed)
         if curves:
             path = out / "curves.png"

@@ -28,7 +28,6 @@ from baselines.truth import (
     Judgement,
     Learned,
     LearnedControl,
-    LQTruth,
     Truth,
     curve_row,
     first_optimal,
@@ -178,7 +177,7 @@ def read_control(agent: BaseAlgorithm, x: np.ndarray) -> LearnedControl:
 
 def read_out(agent: BaseAlgorithm, truth: Truth, value_scale: float = 1.0) -> Any:
     """What ``truth.judge`` takes, read off the agent's networks."""
-    if isinstance(truth, LQTruth):
+    if truth.kind == "lq":  # a control law, read on the truth's grid of states
         return read_control(agent, truth.grid)
     return read_tabular(agent, truth.n_states, value_scale)
 

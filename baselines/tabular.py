@@ -701,7 +701,8 @@ def _q_learning_f(env: gym.Env, *, kappa: float = 1.0, **kwargs: Any) -> Tabular
     return q_learning(env, kappa=kappa, **kwargs)
 
 
-#: Learners by the name ``compare --algo`` takes.
+#: Learners by the name ``compare --algo`` takes (:data:`baselines.algos.TABULAR_NAMES`, in
+#: that order: tests/test_layers.py holds the two equal).
 LEARNERS: dict[str, Callable[..., TabularResult]] = {
     "mc": mc_prediction,
     "mc-every-visit": _every_visit_mc,

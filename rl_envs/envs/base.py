@@ -82,7 +82,7 @@ class TabularEnv(gym.Env[int, int]):
     def _use(self, tables: SamplingTables) -> None:
         self._tables = tables
         self._rows: list | None = None  # the tables' Python-list rows, taken on the first step
-        self._masked = tables.masked
+        self._masked, self._masks = tables.masked, tables.action_mask  # read by every step
 
     @property
     def tables(self) -> SamplingTables:
@@ -93,7 +93,7 @@ class TabularEnv(gym.Env[int, int]):
     def __getstate__(self) -> dict[str, Any]:
         # the tables belong to the model: an unpickled env derives them from its own model
         state = self.__dict__.copy()
-        for name in ("_tables", "_rows", "_terminal_list"):
+        for name in ("_tables", "_rows", "_terminal_list", "_masks"):
             state.pop(name, None)
         return state
 
@@ -123,7 +123,7 @@ class TabularEnv(gym.Env[int, int]):
 
     def _info(self, prob: float) -> dict[str, Any]:
         if self._masked:
-            return {"prob": prob, "action_mask": self._tables.action_mask[self.s].copy()}
+            return {"prob": prob, "action_mask": self._masks[self.s].copy()}
         return {"prob": prob}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
@@ -161,7 +161,7 @@ class TabularEnv(gym.Env[int, int]):
     # ------------------------------------------------------------------ extras
     def action_masks(self) -> NDArray[np.bool_]:
         """Available actions in the current state (sb3-contrib's MaskablePPO reads this)."""
-        return self._tables.action_mask[self.s].copy()
+        return self._masks[self.s].copy()
 
     def to_grid(self, values: ArrayLike) -> NDArray[np.float64]:
         """Per-state ``values`` as a 2-D array in picture order (row 0 on top), NaN on walls."""

@@ -241,7 +241,11 @@ class GridLayout:
 
 
 def _check_size(rows: tuple[str, ...], outcomes: int, max_bytes: int | None, name: str) -> None:
-    """Refuse a room whose build would need more than ``max_bytes`` at its peak."""
+    """Refuse a room whose build would need more than ``max_bytes`` at its peak.
+
+    Not :func:`rl_envs.checks.check_size`: its message ("more than its bound of N bytes")
+    has no room for the cells, states and transitions, or the model's size beside the
+    build's peak, which this one names (and tests pin: "more than max_bytes=N")."""
     if max_bytes is None:
         return
     max_bytes = check_int("max_bytes", max_bytes, low=1)

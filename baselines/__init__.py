@@ -4,6 +4,18 @@
 optimum; ``judge`` does the same for a table you learned yourself; ``GroundTruthCallback``
 logs the same during SB3 training. Importing this package
 imports Stable-Baselines3 and torch only when those names are first used.
+
+Layers, lowest first (a module imports only from its own layer or below; ``rl_envs`` is
+below them all and never imports this package — tests/test_layers.py holds both):
+
+1. leaves: ``files`` (the atomic, durable writer; JSON), ``algos`` (the learner registry),
+   ``values`` (SB3 hyperparameter checks), ``config`` (the shipped hyperparameters);
+2. ``truth``: one truth per kind of system (tabular, bandit, LQ) and ``judge``;
+3. learners: ``tabular``, ``bandits``, ``lq``, ``sb3`` (runner and read-out), ``vec``;
+4. compare's one path: ``plan`` (checks), ``training`` (the trainers, one result builder),
+   ``comparison`` (the result);
+5. ``plots``: figures of what it is given; then ``compare`` (writes them);
+6. ``geron``, ``sweep`` (spec, store, backends), ``report`` (statistics); ``cli``.
 """
 
 from __future__ import annotations

@@ -20,7 +20,6 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines import plots
 from baselines.algos import ALGOS, SB3_NAMES
 from baselines.comparison import REQUIRED_KEYS, Comparison
 from baselines.files import atomic_write, check_writable, to_json
@@ -56,21 +55,22 @@ __all__ = [
     "truth_for",
 ]
 
-#: The figures a truth names (:meth:`~baselines.truth.Truth.figures`), by file.
-_FIGURES: dict[str, tuple[str, Callable[[Comparison, Any, Path], None]]] = {
-    "values": ("values.png", lambda r, truth, p: plots.values_figure(truth, r.judgement, p)),
-    "control": ("control.png", lambda r, truth, p: plots.control_figure(r, p)),
-    "online": ("online.png", lambda r, truth, p: plots.bandit_online_figure(r, p)),
-}
-
 
 def _write_outputs(result: Comparison, truth: Truth, out: Path) -> None:
-    """The report, the figures the run's truth names, the learning curve, and
-    ``result.json`` last (its presence marks a finished run); the trainer saved the model."""
+    """The report, the figures the run's truth names (:meth:`~baselines.truth.Truth.figures`),
+    the learning curve, and ``result.json`` last (its presence marks a finished run); the
+    trainer saved the model."""
+    from baselines import plots  # matplotlib: only when figures are written
+
+    figures: dict[str, tuple[str, Callable[[Path], None]]] = {
+        "values": ("values.png", lambda p: plots.values_figure(truth, result.judgement, p)),
+        "control": ("control.png", lambda p: plots.control_figure(result, p)),
+        "online": ("online.png", lambda p: plots.bandit_online_figure(result, p)),
+    }
     atomic_write(out / "report.txt", lambda p: p.write_text(result.report + "\n"))
     for name in truth.figures():
-        file, draw = _FIGURES[name]
-        atomic_write(out / file, lambda p, draw=draw: draw(result, truth, p))
+        file, draw = figures[name]
+        atomic_write(out / file, draw)
     atomic_write(out / "curve.png", lambda p: plots.curve_figure(result, p))
     text = to_json(result.to_dict(), indent=2)  # NaN and ±inf as null: JSON has neither
     atomic_write(out / "result.json", lambda p: p.write_text(text + "\n"))  # last: complete

@@ -7,6 +7,12 @@ Importing this package registers the ``RLBasics/`` environments with gymnasium::
 
     env = gym.make("RLBasics/GridWorld-v0")
     sol = rl_envs.solvers.value_iteration(env.unwrapped.model, gamma=env.unwrapped.gamma)
+
+Layers, lowest first (each imports only from below; none imports ``baselines``):
+``checks`` → ``model``, ``lq_system`` → ``solvers`` (pure functions of a model) →
+``envs`` (a ``*_model`` builder and a thin Env per system; ``envs.sampling``) →
+``text``, ``vector``, ``registration`` → this package → ``cli`` (``envs`` and ``solve``;
+the learners add their commands through the ``rlbasics.commands`` entry points).
 """
 
 from __future__ import annotations

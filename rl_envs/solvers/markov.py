@@ -22,7 +22,8 @@ import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.model import TabularModel, readonly
-from rl_envs.solvers.tabular import ImproperPolicyError, _improper_states, policy_matrix
+from rl_envs.solvers.graph import never_terminating
+from rl_envs.solvers.tabular import ImproperPolicyError, policy_matrix
 
 __all__ = ["Absorption", "absorbing_chain"]
 
@@ -70,7 +71,7 @@ def absorbing_chain(model: TabularModel, policy: ArrayLike | None = None) -> Abs
         policy = np.zeros(model.n_states, dtype=np.int64)
     pi = policy_matrix(model, policy)
     P_pi = model.policy_chain(pi)
-    stuck = _improper_states(P_pi, model.terminal)
+    stuck = never_terminating(P_pi, model.terminal)
     if stuck.size:
         shown = ", ".join(str(s) for s in stuck[:10]) + (", ..." if stuck.size > 10 else "")
         raise ImproperPolicyError(

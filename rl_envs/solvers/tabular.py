@@ -46,25 +46,36 @@ on their Cesàro value. Then:
 
 Rewards and gains within :data:`TIE_ATOL` times ``max(1, max |r|)`` of 0 count as 0, and so
 does ``π·V̂`` within :data:`TIE_ATOL` times ``max(1, max |V̂|)``.
+
+The graph searches (which states terminate, end components) are :mod:`rl_envs.solvers.graph`,
+the linear solves and the sweep threads :mod:`rl_envs.solvers.linear`; this module decides
+what they mean for a solve, and keeps the size thresholds (:data:`DIRECT_SOLVE_MAX`,
+:data:`PARALLEL_MIN_NNZ`) that they are given.
 """
 
 from __future__ import annotations
 
-import itertools
-import os
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse
-import scipy.sparse.csgraph
 import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.checks import check_gamma, check_int, check_real
 from rl_envs.model import ROW_SUM_ATOL, Sparse, TabularModel, readonly
+
+# The graph and pool functions a solve calls are looked up here, under these names (as are
+# the thresholds below, passed down on each call): setting one on this module, as the tests
+# and benchmarks/bench_scale.py do, reaches every solve.
+from rl_envs.solvers.graph import end_components as _end_components
+from rl_envs.solvers.graph import loop_lp as _loop_lp
+from rl_envs.solvers.graph import never_terminating, stuck_states, visited
+from rl_envs.solvers.graph import paying_short_cycles as _paying_short_cycles
+from rl_envs.solvers.graph import proper_policy as _proper_policy
+from rl_envs.solvers.linear import pool, row_blocks, solve_live
+from rl_envs.solvers.linear import threads as _threads
 
 __all__ = [
     "ConvergenceError",
@@ -85,6 +96,13 @@ __all__ = [
 
 #: Two action values closer than this are a tie (greedy policies and optimal-action sets).
 TIE_ATOL = 1e-9
+#: Sparse Bellman systems with more unknowns than this are solved iteratively (see
+#: :func:`~rl_envs.solvers.linear.solve_large`; sparse LU if that does not get there),
+#: smaller ones by sparse LU.
+DIRECT_SOLVE_MAX = 50_000
+#: A sparse model or chain with at least this many transitions is swept in parallel row
+#: blocks, one per thread (:func:`~rl_envs.solvers.linear.threads`).
+PARALLEL_MIN_NNZ = 200_000
 
 
 class ImproperPolicyError(ValueError):
@@ -208,32 +226,10 @@ def policy_matrix(model: TabularModel, policy: ArrayLike) -> NDArray[np.float64]
     return pi
 
 
-def _improper_states(
-    P_pi: NDArray[np.float64] | Sparse, terminal: NDArray[np.bool_]
-) -> NDArray[np.intp]:
-    """States from which the chain ``P_pi`` never reaches a terminal state.
-
-    A finite chain is absorbed with probability 1 from ``s`` iff a terminal state is reachable
-    from every state reachable from ``s``; we check the simpler necessary-and-sufficient
-    condition on the whole chain: every state can reach a terminal one. One breadth-first
-    search on the reversed graph, from a virtual node linked to all terminal states.
-    """
-    S = P_pi.shape[0]
-    rows, cols = P_pi.nonzero()  # a dense (S, S) array or a sparse one: entries are >= 0
-    # reversed edges t -> s, plus virtual node S -> every terminal state
-    src = np.concatenate([cols, np.full(int(terminal.sum()), S)])
-    dst = np.concatenate([rows, np.flatnonzero(terminal)])
-    graph = scipy.sparse.csr_array((np.ones(src.size), (src, dst)), shape=(S + 1, S + 1))
-    reached = scipy.sparse.csgraph.breadth_first_order(graph, S, return_predecessors=False)
-    ok = np.zeros(S + 1, bool)
-    ok[reached] = True
-    return np.flatnonzero(~ok[:S])
-
-
 def improper_states(model: TabularModel, policy: ArrayLike) -> NDArray[np.intp]:
     """States from which ``policy`` never reaches a terminal state (empty if it is proper)."""
     pi = policy_matrix(model, policy)
-    return _improper_states(model.policy_chain(pi), model.terminal)
+    return never_terminating(model.policy_chain(pi), model.terminal)
 
 
 def _chain(model: TabularModel, policy: NDArray[np.int64]) -> NDArray[np.float64] | Sparse:
@@ -243,74 +239,6 @@ def _chain(model: TabularModel, policy: NDArray[np.int64]) -> NDArray[np.float64
     return model.policy_chain(pi)
 
 
-#: Sparse Bellman systems with more unknowns than this are solved iteratively (see
-#: :func:`_solve_large`; sparse LU if that does not get there), smaller ones by sparse LU.
-DIRECT_SOLVE_MAX = 50_000
-
-
-def _solve_large(
-    P_pi: Sparse, live: NDArray[np.bool_], gamma: float, b: NDArray[np.float64]
-) -> NDArray[np.float64] | None:
-    """``(I - γ P_π) x = b`` on a large sparse chain without factorising it (a sparse LU of a
-    10^6-state grid takes ~20 s): all S unknowns, terminal rows zeroed (their x is 0).
-
-    First the fixed-point iteration ``x ← b + γ P_π x``, one product per sweep, until a sweep
-    changes x by at most 1e-13 of its largest entry (for γ < 1 the error is then at most
-    γ/(1−γ) times that; for a proper policy under γ = 1 the iteration converges too, and a
-    deterministic one reaches its fixed point exactly). If that takes over 2,000 sweeps,
-    GMRES from there to a relative residual of 1e-12. ``None`` if neither gets there (the
-    caller factorises)."""
-    S = live.size
-    keep = np.repeat(live, np.diff(P_pi.indptr)).astype(np.float64)
-    M = Sparse((P_pi.data * keep, P_pi.indices, P_pi.indptr), shape=P_pi.shape)
-    rhs = np.zeros(S)
-    rhs[live] = b
-    x, x_new, tmp = rhs.copy(), np.empty(S), np.empty(S)
-    # row blocks of γM, one per thread, when the chain is large enough to gain from it
-    blocks = _scaled_row_blocks(M, _threads() if M.nnz >= PARALLEL_MIN_NNZ else 1, 1, gamma)
-
-    def sweep(lo: int, hi: int, gM: Sparse) -> float:
-        np.add(gM @ x, rhs[lo:hi], out=x_new[lo:hi])
-        np.subtract(x_new[lo:hi], x[lo:hi], out=tmp[lo:hi])
-        np.abs(tmp[lo:hi], out=tmp[lo:hi])
-        return float(tmp[lo:hi].max())
-
-    scale = 1.0
-    for k in range(2000):
-        if len(blocks) == 1:
-            change = sweep(*blocks[0])
-        else:
-            change = max(_pool().map(lambda block: sweep(*block), blocks))
-        x, x_new = x_new, x
-        if k % 8 == 0:  # the largest |x|, refreshed every 8 sweeps (it moves slowly)
-            scale = max(1.0, float(np.max(np.abs(x))))
-        if change <= 1e-13 * scale:
-            return x[live]
-    system = scipy.sparse.identity(S, format="csr") - gamma * M
-    x, info = scipy.sparse.linalg.gmres(system, rhs, x0=x, rtol=1e-12, atol=0.0, restart=50)
-    if info == 0 and np.abs(system @ x - rhs).max() <= 1e-9 * max(1.0, np.abs(b).max()):
-        return x[live]
-    return None
-
-
-def _solve_live(
-    P_pi: NDArray[np.float64] | Sparse, live: NDArray[np.bool_], gamma: float, b: NDArray
-) -> NDArray[np.float64]:
-    """Solve ``(I - γ P_π[live, live]) x = b``: LU for a dense chain, sparse LU for a
-    small sparse one, iteratively for a large one."""
-    n = int(live.sum())
-    if isinstance(P_pi, np.ndarray):
-        return scipy.linalg.solve(np.eye(n) - gamma * P_pi[np.ix_(live, live)], b)
-    if n > DIRECT_SOLVE_MAX:
-        x = _solve_large(P_pi, live, gamma, b)
-        if x is not None:
-            return x
-    idx = np.flatnonzero(live)
-    sub = P_pi[idx][:, idx]
-    system = scipy.sparse.identity(n, format="csc") - gamma * sub.tocsc()
-    return np.atleast_1d(scipy.sparse.linalg.spsolve(system, b))
-
-
 def reachable_states(model: TabularModel, policy: ArrayLike) -> NDArray[np.bool_]:
     """``(S,)`` bool: the states that ``policy`` visits with positive probability from the
     start distribution ``model.initial`` (the start states included).
@@ -318,21 +246,14 @@ def reachable_states(model: TabularModel, policy: ArrayLike) -> NDArray[np.bool_
     On a model with one start state (tic-tac-toe, the 4x3 room) these are the states whose
     values decide how well the policy does; elsewhere a learner may be wrong for free.
     """
-    P_pi = model.policy_chain(policy_matrix(model, policy))
-    S = model.n_states
-    starts = np.flatnonzero(model.initial > 0)
-    rows, cols = P_pi.nonzero()
-    # edges of the chain, plus a virtual node S linked to every start state
-    src = np.concatenate([rows, np.full(starts.size, S)])
-    dst = np.concatenate([cols, starts])
-    graph = scipy.sparse.csr_array((np.ones(src.size), (src, dst)), shape=(S + 1, S + 1))
-    seen = np.zeros(S + 1, bool)
-    seen[scipy.sparse.csgraph.breadth_first_order(graph, S, return_predecessors=False)] = True
-    return seen[:S]
+    return visited(model.policy_chain(policy_matrix(model, policy)), model.initial)
+
+
+def _shown(states: NDArray[np.intp]) -> str:
+    return ", ".join(str(s) for s in states[:10]) + (", ..." if states.size > 10 else "")
 
 
 def _raise_improper(states: NDArray[np.intp], who: str) -> None:
-    shown = ", ".join(str(s) for s in states[:10]) + (", ..." if states.size > 10 else "")
     if who == "policy":
         what = "the policy never reaches a terminal state"
         fix = "Use gamma < 1, or a policy that terminates."
@@ -340,7 +261,8 @@ def _raise_improper(states: NDArray[np.intp], who: str) -> None:
         what = "no policy reaches a terminal state"
         fix = "Use gamma < 1 for a continuing task."
     raise ImproperPolicyError(
-        f"with gamma=1 {what} from state(s) {shown}, so the undiscounted value is not finite. {fix}"
+        f"with gamma=1 {what} from state(s) {_shown(states)}, so the undiscounted value is not "
+        f"finite. {fix}"
     )
 
 
@@ -398,8 +320,9 @@ class _Sweeper:
     def __init__(self, model: TabularModel, gamma: float, masked_reward: NDArray) -> None:
         self.model, self.gamma, self.r = model, gamma, masked_reward
         self.blocks = None
-        if model.is_sparse and model.nnz >= PARALLEL_MIN_NNZ and _threads() > 1:
-            self.blocks = _scaled_row_blocks(model.P, _threads(), model.n_actions, gamma)
+        n_threads = _n_threads(model.nnz) if model.is_sparse else 1
+        if n_threads > 1:
+            self.blocks = row_blocks(model.P, n_threads, model.n_actions, gamma)
             self.scratch = np.empty(model.n_states)
 
     def _block(self, lo: int, hi: int, gP: Sparse, V: NDArray, out: NDArray) -> float:
@@ -415,44 +338,13 @@ class _Sweeper:
         if self.blocks is None:
             _row_max(_backup(self.model, V, self.gamma, self.r), out)
             return float(np.max(np.abs(out - V), initial=0.0))
-        return max(_pool().map(lambda b: self._block(*b, V, out), self.blocks))
+        return max(pool().map(lambda b: self._block(*b, V, out), self.blocks))
 
 
-def _scaled_row_blocks(
-    M: Sparse, n: int, group: int, scale: float
-) -> list[tuple[int, int, Sparse]]:
-    """``M`` cut into at most ``n`` blocks of whole groups of ``group`` rows (a state's
-    actions), where the numbers of entries balance, each block's entries times ``scale``:
-    ``(first group, end group, block)``, one per thread of a parallel sweep."""
-    G, indptr = M.shape[0] // group, M.indptr
-    cuts = np.searchsorted(indptr[::group], np.linspace(0, indptr[-1], n + 1)[1:-1])
-    bounds = [0, *sorted({int(c) for c in cuts} - {0, G}), G]
-    blocks = []
-    for lo, hi in itertools.pairwise(bounds):
-        i0, i1 = indptr[lo * group], indptr[hi * group]
-        data = M.data[i0:i1] * scale
-        ptr = indptr[lo * group : hi * group + 1] - i0
-        shape = ((hi - lo) * group, M.shape[1])
-        blocks.append((lo, hi, Sparse((data, M.indices[i0:i1], ptr), shape=shape)))
-    return blocks
-
-
-#: A sparse model with at least this many transitions is swept in parallel row blocks.
-PARALLEL_MIN_NNZ = 200_000
-_POOL: tuple[int, ThreadPoolExecutor] | None = None
-
-
-def _threads() -> int:
-    affinity = getattr(os, "sched_getaffinity", None)
-    return max(1, min(8, len(affinity(0)) if affinity else (os.cpu_count() or 1)))
-
-
-def _pool() -> ThreadPoolExecutor:
-    """One pool per process (a pool inherited through fork has no threads)."""
-    global _POOL
-    if _POOL is None or _POOL[0] != os.getpid():
-        _POOL = (os.getpid(), ThreadPoolExecutor(_threads(), thread_name_prefix="rl_envs-sweep"))
-    return _POOL[1]
+def _n_threads(nnz: int) -> int:
+    """The row blocks of a sparse product with ``nnz`` entries: one per thread from
+    :data:`PARALLEL_MIN_NNZ` entries on, else one."""
+    return _threads() if nnz >= PARALLEL_MIN_NNZ else 1
 
 
 def _masked_reward(model: TabularModel) -> NDArray[np.float64]:
@@ -478,10 +370,11 @@ def policy_evaluation(
     non-terminal states (terminal values are 0): by LU for dense and small sparse models;
     for sparse models with more than :data:`DIRECT_SOLVE_MAX` non-terminal states by
     iteration to a relative accuracy of about 1e-12 (a sparse LU of a 10^6-state grid
-    would take ~20 s; see :func:`_solve_large`). ``method="iterative"`` repeats the
-    synchronous backup ``v ← r_π + γ P_π v`` from ``v = 0`` until the largest change is
-    below ``theta`` (Sutton & Barto, section 4.1), raising :class:`ConvergenceError` after
-    ``max_iterations`` sweeps; ``theta`` is bounded as ``tol`` in :func:`value_iteration`.
+    would take ~20 s; see :func:`~rl_envs.solvers.linear.solve_large`).
+    ``method="iterative"`` repeats the synchronous backup ``v ← r_π + γ P_π v`` from
+    ``v = 0`` until the largest change is below ``theta`` (Sutton & Barto, section 4.1),
+    raising :class:`ConvergenceError` after ``max_iterations`` sweeps; ``theta`` is bounded
+    as ``tol`` in :func:`value_iteration`.
 
     ``horizon=H`` gives instead the exact expected return of the first ``H`` steps,
     ``Σ_{k<H} (γ P_π)^k r_π`` (the value an episode truncated after ``H`` steps collects);
@@ -495,7 +388,6 @@ def policy_evaluation(
     pi = policy_matrix(model, policy)
     P_pi = model.policy_chain(pi)
     r_pi = np.einsum("sa,sa->s", model.reward, pi)
-    live = ~model.terminal
     if horizon is not None:
         horizon = check_int("horizon", horizon, low=0)
         r_pi[model.terminal] = 0.0
@@ -504,33 +396,17 @@ def policy_evaluation(
             V = r_pi + gamma * (P_pi @ V)
         return V
     if gamma == 1.0:
-        improper = _improper_states(P_pi, model.terminal)
+        improper = never_terminating(P_pi, model.terminal)
         if improper.size:
             _raise_improper(improper, "policy")
-    V = np.zeros(model.n_states)
     if method == "exact":
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
-            warnings.simplefilter("error", scipy.sparse.linalg.MatrixRankWarning)
-            try:
-                V[live] = _solve_live(P_pi, live, gamma, r_pi[live])
-            except (
-                scipy.linalg.LinAlgWarning,
-                scipy.sparse.linalg.MatrixRankWarning,
-                np.linalg.LinAlgError,
-            ) as exc:
-                # e.g. γ = 1 and a policy that terminates only after ~1e15 steps: double
-                # precision cannot represent its value; say so instead of returning noise
-                raise ImproperPolicyError(
-                    f"the policy's Bellman system is too ill-conditioned to solve ({exc}): "
-                    "it (nearly) never terminates under this discount"
-                ) from None
-        return V
+        return _exact_values(model, P_pi, r_pi, gamma)
     if method != "iterative":
         raise ValueError(f"method must be 'exact' or 'iterative', got {method!r}")
     theta = _check_tolerance("theta", theta, model)
     max_iterations = check_int("max_iterations", max_iterations, low=1)
     r_pi[model.terminal] = 0.0
+    V = np.zeros(model.n_states)
     for _ in range(max_iterations):
         V_new = r_pi + gamma * (P_pi @ V)
         delta = np.max(np.abs(V_new - V))
@@ -543,33 +419,32 @@ def policy_evaluation(
     )
 
 
-# ---------------------------------------------------------------------------- control
-def _no_policy_terminates(model: TabularModel) -> NDArray[np.intp]:
-    """States from which no policy can reach a terminal state (γ = 1 has no finite optimum).
-
-    One breadth-first search from the terminal states backwards along the transitions of
-    the available actions (read off :meth:`~rl_envs.model.TabularModel.transitions`, which
-    lists them state by state, so the graph needs no sort), from a virtual node ``S``
-    linked to every terminal state."""
-    S, A = model.n_states, model.n_actions
-    indptr, nxt, _, _ = model.transitions()
-    if model.action_mask.all():
-        ptr, to = indptr[::A], nxt
-    else:
-        ok = np.repeat(model.action_mask.ravel(), np.diff(indptr))
-        ptr = np.zeros(S + 1, np.int64)
-        np.cumsum(np.add.reduceat(ok.astype(np.int64), indptr[:-1:A]), out=ptr[1:])
-        to = nxt[ok]
-    forward = Sparse((np.ones(to.size, bool), to, ptr), shape=(S, S))
-    back = Sparse(forward.T)  # row t: the states that can move to t
-    term = np.flatnonzero(model.terminal)
-    ptr = np.concatenate([back.indptr, [back.indptr[-1] + term.size]])
-    graph = Sparse(
-        (np.ones(ptr[-1], bool), np.concatenate([back.indices, term]), ptr), shape=(S + 1, S + 1)
-    )
-    reached = np.zeros(S + 1, bool)
-    reached[scipy.sparse.csgraph.breadth_first_order(graph, S, return_predecessors=False)] = True
-    return np.flatnonzero(~reached[:S])
+def _exact_values(
+    model: TabularModel, P_pi: NDArray[np.float64] | Sparse, r_pi: NDArray, gamma: float
+) -> NDArray[np.float64]:
+    """``v`` with ``(I - γ P_π) v = r_π`` on the non-terminal states, 0 on the terminal ones."""
+    live = ~model.terminal
+    n_threads = 1 if isinstance(P_pi, np.ndarray) else _n_threads(P_pi.nnz)
+    V = np.zeros(model.n_states)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+        warnings.simplefilter("error", scipy.sparse.linalg.MatrixRankWarning)
+        try:
+            V[live] = solve_live(
+                P_pi, live, gamma, r_pi[live], direct_max=DIRECT_SOLVE_MAX, n_threads=n_threads
+            )
+        except (
+            scipy.linalg.LinAlgWarning,
+            scipy.sparse.linalg.MatrixRankWarning,
+            np.linalg.LinAlgError,
+        ) as exc:
+            # e.g. γ = 1 and a policy that terminates only after ~1e15 steps: double
+            # precision cannot represent its value; say so instead of returning noise
+            raise ImproperPolicyError(
+                f"the policy's Bellman system is too ill-conditioned to solve ({exc}): "
+                "it (nearly) never terminates under this discount"
+            ) from None
+    return V
 
 
 # ---------------------------------------------------------------------------- γ = 1: loops
@@ -577,129 +452,6 @@ def _reward_atol(model: TabularModel) -> float:
     """Expected rewards and gains within this of 0 count as 0."""
     r = model.reward[model.action_mask]
     return TIE_ATOL * max(1.0, float(np.abs(r).max(initial=0.0)))
-
-
-def _end_components(
-    model: TabularModel, allowed: NDArray[np.bool_]
-) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
-    """The maximal end components of the sub-model of the ``allowed`` ``(S, A)`` pairs.
-
-    An end component is a set of non-terminal states with some of their actions that a
-    policy can keep to forever: every action of it stays inside with probability 1, and every
-    state of it reaches every other through its actions. Computed as in de Alfaro (1997):
-    take the strongly connected components of the graph of the remaining pairs, drop every
-    pair with a successor in another component, then every pair with a successor left
-    without pairs, and repeat until nothing is dropped. The second kind of drop spreads
-    backwards layer by layer from the states just left without pairs, touching only the
-    transitions into them (a random walk between two exits peels one state per layer from
-    each end), so all of it costs one pass over the transitions, plus one per component
-    search.
-
-    Returns ``(keep, comp)``: ``keep[s, a]`` whether ``(s, a)`` belongs to an end component,
-    ``comp[s]`` the label of the component of ``s``, ``-1`` where ``s`` is in none.
-    """
-    S, A = model.n_states, model.n_actions
-    indptr, nxt, _, _ = model.transitions()
-    pair = np.repeat(np.arange(S * A), np.diff(indptr))  # the pair of every transition
-    src = pair // A
-    into = np.argsort(nxt, kind="stable")  # the transitions, grouped by successor
-    into_ptr = np.zeros(S + 1, np.int64)
-    np.cumsum(np.bincount(nxt, minlength=S), out=into_ptr[1:])
-    keep = (allowed & ~model.terminal[:, None]).ravel()
-    n_kept = np.bincount(np.flatnonzero(keep) // A, minlength=S)
-
-    def drop(pairs: NDArray[np.int64]) -> None:
-        while pairs.size:
-            keep[pairs] = False
-            states = pairs // A
-            np.subtract.at(n_kept, states, 1)
-            dead = np.unique(states[n_kept[states] == 0])
-            # every transition into a state left without pairs: its pair goes next
-            n_in = into_ptr[dead + 1] - into_ptr[dead]
-            first = np.repeat(into_ptr[dead] - (np.cumsum(n_in) - n_in), n_in)
-            hit = np.unique(pair[into[first + np.arange(int(n_in.sum()))]])
-            pairs = hit[keep[hit]]
-
-    drop(np.flatnonzero(keep & ~np.logical_and.reduceat((n_kept > 0)[nxt], indptr[:-1])))
-    while True:
-        e = keep[pair]
-        graph = Sparse((np.ones(int(e.sum())), (src[e], nxt[e])), shape=(S, S))
-        _, comp = scipy.sparse.csgraph.connected_components(
-            graph, directed=True, connection="strong"
-        )
-        # every row has an entry; kept pairs never lead to a state without pairs
-        inside = np.logical_and.reduceat(comp[nxt] == comp[src], indptr[:-1])
-        leaving = np.flatnonzero(keep & ~inside)
-        if not leaving.size:
-            break
-        drop(leaving)
-    keep = keep.reshape(S, A)
-    return keep, np.where(keep.any(axis=1), comp, -1).astype(np.int64)
-
-
-def _loop_lp(
-    model: TabularModel,
-    keep: NDArray[np.bool_],
-    comp: NDArray[np.int64],
-    label: int,
-    cost: NDArray[np.float64],
-) -> float:
-    """``min Σ x(s, a) cost(s, a)`` over the stationary state-action frequencies ``x`` of the
-    policies that keep to end component ``label`` (of :func:`_end_components`): ``x ≥ 0`` on
-    its pairs, ``Σ x = 1``, and in each of its states the frequency of leaving equals that of
-    entering. The minimum is attained by a deterministic policy's recurrent class."""
-    import scipy.optimize  # only models with loops of mixed rewards need it
-
-    S, A = model.n_states, model.n_actions
-    indptr, nxt, prob, _ = model.transitions()
-    states = np.flatnonzero(comp == label)
-    pairs = np.flatnonzero((keep & (comp == label)[:, None]).ravel())
-    local = np.full(S, -1, np.int64)
-    local[states] = np.arange(states.size)
-    counts = indptr[pairs + 1] - indptr[pairs]
-    col = np.repeat(np.arange(pairs.size), counts)
-    entry = np.arange(int(counts.sum())) + np.repeat(
-        indptr[pairs] - (np.cumsum(counts) - counts), counts
-    )
-    n, m = states.size, pairs.size
-    rows = np.concatenate([local[pairs // A], local[nxt[entry]], np.full(m, n)])
-    cols = np.concatenate([np.arange(m), col, np.arange(m)])
-    vals = np.concatenate([np.ones(m), -prob[entry], np.ones(m)])
-    A_eq = scipy.sparse.csr_array((vals, (rows, cols)), shape=(n + 1, m))
-    b_eq = np.zeros(n + 1)
-    b_eq[n] = 1.0
-    res = scipy.optimize.linprog(
-        cost.ravel()[pairs], A_eq=A_eq, b_eq=b_eq, bounds=(0, None), method="highs"
-    )
-    if res.status != 0:  # the program is feasible and bounded: a failure is the solver's
-        raise RuntimeError(f"the end component's linear program failed: {res.message}")
-    return float(res.fun)
-
-
-def _shown(states: NDArray[np.intp]) -> str:
-    return ", ".join(str(s) for s in states[:10]) + (", ..." if states.size > 10 else "")
-
-
-def _paying_short_cycles(
-    model: TabularModel, keep: NDArray[np.bool_], atol: float
-) -> NDArray[np.intp]:
-    """States on a deterministic cycle of one or two kept pairs that pays more than 0 in
-    total: a loop of positive gain found without a linear program (a room's paying cell
-    next to a wall, or two paying cells side by side)."""
-    S, A = model.n_states, model.n_actions
-    indptr, nxt, _, _ = model.transitions()
-    s, a = np.nonzero(keep & (np.diff(indptr) == 1).reshape(S, A))
-    t, w = nxt[indptr[s * A + a]], model.reward[s, a]
-    # the best reward of each deterministic move s -> t, then the best way straight back
-    edge = s * S + t
-    order = np.lexsort((-w, edge))
-    edges, first = np.unique(edge[order], return_index=True)
-    best = w[order][first]
-    if not edges.size:
-        return np.zeros(0, np.intp)
-    back = np.searchsorted(edges, t * S + s).clip(max=edges.size - 1)
-    two = (edges[back] == t * S + s) & (w + best[back] > atol)
-    return np.unique(s[((s == t) & (w > atol)) | two])
 
 
 def _check_undiscounted(model: TabularModel) -> bool:
@@ -719,7 +471,7 @@ def _check_undiscounted(model: TabularModel) -> bool:
     step cost) return after the search for stuck states and one comparison per pair, those
     where every action that cannot terminate does after one pass over the transitions.
     """
-    stuck = _no_policy_terminates(model)
+    stuck = stuck_states(model)
     if stuck.size:
         _raise_improper(stuck, "any")
     S, A = model.n_states, model.n_actions
@@ -735,17 +487,7 @@ def _check_undiscounted(model: TabularModel) -> bool:
     keep, comp = _end_components(model, loopable)
     if not keep.any():
         return False
-    n = int(comp.max()) + 1
-    label = np.broadcast_to(comp[:, None], (S, A))[keep]
-    has_pos = np.bincount(label[r[keep] > atol], minlength=n) > 0
-    has_neg = np.bincount(label[r[keep] < 0], minlength=n) > 0
-    positive = has_pos & ~has_neg
-    positive[comp[_paying_short_cycles(model, keep, atol)]] = True
-    gains: dict[int, float] = {}
-    if not positive.any():
-        for c in np.flatnonzero(has_pos & has_neg):
-            gains[int(c)] = -_loop_lp(model, keep, comp, int(c), -r)
-            positive[c] = gains[int(c)] > atol
+    positive, gains = _positive_gains(model, keep, comp, atol)
     if positive.any():
         states = np.flatnonzero(positive[comp] & (comp >= 0))
         best = max(gains.values(), default=None)
@@ -760,6 +502,28 @@ def _check_undiscounted(model: TabularModel) -> bool:
         return True
     free = keep & (np.abs(r) <= atol)
     return bool(free.any() and _end_components(model, free)[0].any())
+
+
+def _positive_gains(
+    model: TabularModel, keep: NDArray[np.bool_], comp: NDArray[np.int64], atol: float
+) -> tuple[NDArray[np.bool_], dict[int, float]]:
+    """Which end components (``keep``, ``comp`` of :func:`_end_components`) some policy can
+    keep to with a gain above ``atol``, and by label the best gains that took a linear
+    program (sought only where no component is positive without one)."""
+    S, A = model.n_states, model.n_actions
+    r = model.reward
+    n = int(comp.max()) + 1
+    label = np.broadcast_to(comp[:, None], (S, A))[keep]
+    has_pos = np.bincount(label[r[keep] > atol], minlength=n) > 0
+    has_neg = np.bincount(label[r[keep] < 0], minlength=n) > 0
+    positive = has_pos & ~has_neg
+    positive[comp[_paying_short_cycles(model, keep, atol)]] = True
+    gains: dict[int, float] = {}
+    if not positive.any():
+        for c in np.flatnonzero(has_pos & has_neg):
+            gains[int(c)] = -_loop_lp(model, keep, comp, int(c), -r)
+            positive[c] = gains[int(c)] > atol
+    return positive, gains
 
 
 def _check_loops(model: TabularModel, V: NDArray[np.float64], Q: NDArray[np.float64]) -> None:
@@ -847,11 +611,7 @@ def value_iteration(
     gamma = check_gamma(gamma)
     tol = _check_tolerance("tol", tol, model)
     max_iterations = check_int("max_iterations", max_iterations, low=1)
-    V = np.zeros(model.n_states) if V0 is None else np.array(V0, dtype=np.float64)
-    if V.shape != (model.n_states,):
-        raise ValueError(f"V0 must have shape ({model.n_states},), got {V.shape}")
-    if not np.isfinite(V).all():
-        raise ValueError("V0 must be finite")
+    V = _start_values(model, V0)
     loops = gamma == 1.0 and _check_undiscounted(model)
     if loops:
         np.minimum(V, _terminating_values(model), out=V)
@@ -869,6 +629,16 @@ def value_iteration(
         f"value iteration did not reach tol={tol} in max_iterations={max_iterations} sweeps "
         f"(last change {delta:.3g})"
     )
+
+
+def _start_values(model: TabularModel, V0: ArrayLike | None) -> NDArray[np.float64]:
+    """A fresh copy of ``V0`` (zeros if ``None``), checked to be ``(S,)`` and finite."""
+    V = np.zeros(model.n_states) if V0 is None else np.array(V0, dtype=np.float64)
+    if V.shape != (model.n_states,):
+        raise ValueError(f"V0 must have shape ({model.n_states},), got {V.shape}")
+    if not np.isfinite(V).all():
+        raise ValueError("V0 must be finite")
+    return V
 
 
 def q_value_iteration(
@@ -920,32 +690,6 @@ def q_value_iteration(
     )
 
 
-def _proper_policy(
-    model: TabularModel, allowed: NDArray[np.bool_] | None = None
-) -> NDArray[np.int64]:
-    """A deterministic policy that terminates from every state (exists unless stuck states).
-
-    ``d(s)`` = fewest steps with which some policy can reach a terminal state with positive
-    probability; choosing in each state an action that can move to a state with smaller ``d``
-    gives a policy under which a terminal state is reachable from everywhere. Computed by
-    relaxation, one array expression per layer. ``allowed`` (``(S, A)`` bool) restricts the
-    actions further, e.g. to the optimal ones.
-    """
-    S, A = model.n_states, model.n_actions
-    allowed = model.action_mask if allowed is None else allowed & model.action_mask
-    indptr, nxt, _, _ = model.transitions()
-    rows = np.repeat(np.arange(S * A), np.diff(indptr))
-    ok = allowed.ravel()[rows]
-    # d = breadth-first distance to the terminal states over the edges s -> t of allowed
-    # actions (reversed, from a virtual node S linked to every terminal state)
-    src = np.concatenate([nxt[ok], np.full(int(model.terminal.sum()), S)])
-    dst = np.concatenate([rows[ok] // A, np.flatnonzero(model.terminal)])
-    graph = scipy.sparse.csr_array((np.ones(src.size), (src, dst)), shape=(S + 1, S + 1))
-    d = scipy.sparse.csgraph.shortest_path(graph, indices=S, unweighted=True)[:S]
-    via = np.minimum.reduceat(d[nxt], indptr[:-1]).reshape(S, A)  # every row has an entry
-    return np.argmin(np.where(allowed, via, np.inf), axis=1).astype(np.int64)
-
-
 def _terminating_values(model: TabularModel) -> NDArray[np.float64]:
     """``v_μ`` under γ = 1 of the terminating policy :func:`_proper_policy`: a start below
     the best terminating values."""
@@ -960,12 +704,12 @@ def _terminating_greedy(
     policy = greedy_policy(Q)
     if gamma < 1.0:
         return policy
-    stuck = _improper_states(_chain(model, policy), model.terminal)
+    stuck = never_terminating(_chain(model, policy), model.terminal)
     if not stuck.size:
         return policy
     way_out = _proper_policy(model, optimal_actions(Q))
     policy[stuck] = way_out[stuck]
-    still = _improper_states(_chain(model, policy), model.terminal)
+    still = never_terminating(_chain(model, policy), model.terminal)
     if still.size:
         shown = ", ".join(str(s) for s in still[:10])
         raise ImproperPolicyError(
@@ -1006,6 +750,25 @@ def _finish(
     return Solution(V=V, Q=Q, policy=policy, iterations=iterations, gamma=gamma)
 
 
+def _start_policy(
+    model: TabularModel, policy0: ArrayLike | None, gamma: float
+) -> NDArray[np.int64]:
+    """``policy0`` checked to be ``(S,)`` available actions, or else the first available
+    action in each state (γ < 1) or a policy that terminates (γ = 1)."""
+    if policy0 is None:
+        if gamma == 1.0:
+            return _proper_policy(model)
+        return np.argmax(model.action_mask, axis=1).astype(np.int64)
+    policy = np.asarray(policy0)
+    if policy.shape != (model.n_states,) or not np.issubdtype(policy.dtype, np.integer):
+        raise ValueError(
+            f"policy0 must be ({model.n_states},) action indices, got shape "
+            f"{policy.shape} of {policy.dtype}"
+        )
+    policy_matrix(model, policy)  # validates range and mask
+    return policy.astype(np.int64)
+
+
 def policy_iteration(
     model: TabularModel,
     *,
@@ -1035,19 +798,7 @@ def policy_iteration(
     gamma = check_gamma(gamma)
     max_iterations = check_int("max_iterations", max_iterations, low=1)
     loops = gamma == 1.0 and _check_undiscounted(model)
-    if policy0 is not None:
-        policy = np.asarray(policy0)
-        if policy.shape != (model.n_states,) or not np.issubdtype(policy.dtype, np.integer):
-            raise ValueError(
-                f"policy0 must be ({model.n_states},) action indices, got shape "
-                f"{policy.shape} of {policy.dtype}"
-            )
-        policy_matrix(model, policy)  # validates range and mask
-        policy = policy.astype(np.int64)
-    elif gamma == 1.0:
-        policy = _proper_policy(model)
-    else:
-        policy = np.argmax(model.action_mask, axis=1).astype(np.int64)
+    policy = _start_policy(model, policy0, gamma)
     rows = np.arange(model.n_states)
     for k in range(1, max_iterations + 1):
         try:

@@ -775,34 +775,8 @@ class TabularModel:
         table says for them, with the absorbing, reward-free self-loops a model requires
         (as :meth:`from_toy_text` does).
         """
-        t_in = np.asarray(next_state)
-        if t_in.ndim != 3 or 0 in t_in.shape:
-            raise ValueError(
-                f"next_state must have shape (S, A, K) with S, A, K >= 1, got {t_in.shape}"
-            )
-        if t_in.dtype.kind not in "iu":
-            raise ValueError(f"next_state must hold integer indices, got dtype {t_in.dtype}")
+        t_in, p_in, r_in = _successor_table(next_state, prob, reward)
         S, A, K = t_in.shape
-        low, high = int(t_in.min()), int(t_in.max())
-        if low < 0 or high >= S:
-            bad = np.unravel_index(int(np.argmax((t_in < 0) | (t_in >= S))), t_in.shape)
-            where = ", ".join(str(int(i)) for i in bad)
-            raise ValueError(f"next_state[{where}] = {t_in[bad]} is not in 0..{S - 1}")
-        try:
-            p_in = np.broadcast_to(np.asarray(prob, np.float64), t_in.shape)
-            r_in = np.broadcast_to(np.asarray(reward, np.float64), t_in.shape)
-        except ValueError:
-            raise ValueError(
-                f"prob and reward must broadcast to next_state's shape {t_in.shape}, got "
-                f"{np.shape(prob)} and {np.shape(reward)}"
-            ) from None
-        neg = ~(p_in >= 0)
-        if neg.any():
-            bad = np.unravel_index(int(np.argmax(neg)), t_in.shape)
-            raise ValueError(
-                f"prob[{', '.join(str(int(i)) for i in bad)}] = {p_in[bad]} is not a probability"
-            )
-        del neg
         rows = S * A
         idx_type = np.int32 if S < 2**31 - 1 else np.int64
         t = t_in.reshape(rows, K).astype(idx_type)  # the work copies, sorted in place
@@ -946,3 +920,39 @@ class TabularModel:
         if initial is None:
             initial = np.full(S, 1.0 / S)
         return cls(P=P, R=R, terminal=terminal, initial=initial)
+
+
+def _successor_table(
+    next_state: ArrayLike, prob: ArrayLike, reward: ArrayLike
+) -> tuple[NDArray, NDArray[np.float64], NDArray[np.float64]]:
+    """:meth:`TabularModel.from_successor_table`'s arrays, checked: ``next_state`` an
+    ``(S, A, K)`` integer array of states, ``prob`` (non-negative) and ``reward`` read-only
+    broadcasts to its shape."""
+    t_in = np.asarray(next_state)
+    if t_in.ndim != 3 or 0 in t_in.shape:
+        raise ValueError(
+            f"next_state must have shape (S, A, K) with S, A, K >= 1, got {t_in.shape}"
+        )
+    if t_in.dtype.kind not in "iu":
+        raise ValueError(f"next_state must hold integer indices, got dtype {t_in.dtype}")
+    S = t_in.shape[0]
+    low, high = int(t_in.min()), int(t_in.max())
+    if low < 0 or high >= S:
+        bad = np.unravel_index(int(np.argmax((t_in < 0) | (t_in >= S))), t_in.shape)
+        where = ", ".join(str(int(i)) for i in bad)
+        raise ValueError(f"next_state[{where}] = {t_in[bad]} is not in 0..{S - 1}")
+    try:
+        p_in = np.broadcast_to(np.asarray(prob, np.float64), t_in.shape)
+        r_in = np.broadcast_to(np.asarray(reward, np.float64), t_in.shape)
+    except ValueError:
+        raise ValueError(
+            f"prob and reward must broadcast to next_state's shape {t_in.shape}, got "
+            f"{np.shape(prob)} and {np.shape(reward)}"
+        ) from None
+    neg = ~(p_in >= 0)
+    if neg.any():
+        bad = np.unravel_index(int(np.argmax(neg)), t_in.shape)
+        raise ValueError(
+            f"prob[{', '.join(str(int(i)) for i in bad)}] = {p_in[bad]} is not a probability"
+        )
+    return t_in, p_in, r_in

@@ -499,7 +499,7 @@ def test_a_full_disk_stops_the_sweep_with_its_rows_intact(tmp_path, monkeypatch)
 
 def test_a_full_disk_at_the_sweep_file_says_what_failed(tmp_path, monkeypatch):
     """Before: ``rlbasics: [Errno 28] No space left on device`` (no file named)."""
-    from baselines import sweep as module
+    from baselines.sweep import store as module
 
     real = module._write_durably
 

@@ -9,7 +9,8 @@ Layers, lowest first (a module imports only from its own layer or below; ``rl_en
 below them all and never imports this package — tests/test_layers.py holds both):
 
 1. leaves: ``files`` (the atomic, durable writer; JSON), ``algos`` (the learner registry),
-   ``values`` (SB3 hyperparameter checks), ``config`` (the shipped hyperparameters);
+   ``values`` (SB3 hyperparameter checks), ``config`` (the shipped hyperparameters),
+   ``wrappers`` (the reward-scale wrapper);
 2. ``truth``: one truth per kind of system (tabular, bandit, LQ) and ``judge``;
 3. learners: ``tabular``, ``bandits``, ``lq``, ``sb3`` (runner and read-out), ``vec``;
 4. compare's one path: ``plan`` (checks), ``training`` (the trainers, one result builder),

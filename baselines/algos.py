@@ -1,7 +1,9 @@
 """The learners ``compare`` trains, by the names users type: one registry for every layer.
 
-A leaf of :mod:`baselines` (it imports nothing), so that the report can order its rows,
-the sweep check its files and the CLI list its choices without loading a learner. The
+A leaf of :mod:`baselines` (it imports nothing), so that the report can order its rows and
+the sweep check its files from one list. (Importing any ``baselines`` module still runs
+``baselines/__init__``, which loads ``compare``'s path: gymnasium and the env layer, not
+torch or SB3.) The
 functions behind the names live with their learners: :data:`baselines.tabular.LEARNERS`
 (keyed by :data:`TABULAR_NAMES`, in this order) and :data:`baselines.sb3.SB3_ALGOS`.
 """

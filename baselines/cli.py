@@ -515,7 +515,7 @@ def _add_sweep(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "sweep", help="run envs x algos x seeds from a TOML file into a resumable store"
     )
-    p.add_argument("file", help="the sweep file (see baselines/sweep.py or the README)")
+    p.add_argument("file", help="the sweep file (see baselines/sweep/ or the README)")
     p.add_argument(
         "--backend",
         choices=("local", "ray"),

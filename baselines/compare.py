@@ -7,9 +7,10 @@
 
 Every number is exact: values of learned policies come from policy evaluation on the
 env's model, never from rollouts. The one path: :func:`~baselines.plan.plan_run` checks
-and resolves the call, a trainer of :mod:`baselines.training` learns and is judged by the
-env's truth (:func:`~baselines.truth.truth_for`), and with ``out`` the files and the
-figures its truth names are written here — the only step above the figures.
+and resolves the call, a trainer of :mod:`baselines.training` learns, is judged by the
+env's truth (:func:`~baselines.truth.truth_for`) and saves its model, and with ``out`` the
+report, the learning curve and the figures its truth names are written here — the only
+step above the figures.
 """
 
 from __future__ import annotations
@@ -102,9 +103,12 @@ def compare(
         algo: one of :data:`ALGOS`.
         timesteps: training budget; default the hyperparameter file's ``n_timesteps``.
         seed: seeds the agent and the environments (bandit: the tasks too).
-        out: a directory for the SB3 zip, ``result.json``, ``report.txt``, ``values.png``
-            (bandit: ``online.png``), ``curve.png`` and SB3's ``progress.csv`` (bandit: the
-            zip and the CSV in ``task-<i>/`` per task); checked for writability first.
+        out: a directory for ``result.json`` (written last), ``report.txt``, ``curve.png``,
+            the figures the env's truth names (``values.png`` on grid envs, ``control.png``
+            for the LQ system, ``online.png`` for a bandit), the model (``model.zip`` for
+            SB3, ``model.npz`` for a tabular learner) and SB3's ``progress.csv`` (bandit:
+            the zip and the CSV in ``task-<i>/`` per task); checked for writability first.
+            Non-finite metrics are written as null (JSON has no NaN or Infinity).
         hyperparams: an rl-zoo3 YAML file to read the entry from, a dict of overrides
             applied on top of the shipped entry, or ``"defaults"``: SB3's defaults (only γ
             set to the env's) with the shipped entry's budget.

@@ -47,7 +47,8 @@ class Comparison:
         report: the text grids (exact vs learned).
         judgement: the final judgement, with its arrays.
         gamma: the discount it was trained with and judged under.
-        kind: the kind of system judged (:attr:`baselines.truth.Truth.kind`).
+        kind: the kind of system judged (:attr:`baselines.truth.Truth.kind`); None (a
+            result built by hand) reads it off the metrics.
     """
 
     env_id: str
@@ -64,7 +65,7 @@ class Comparison:
     report: str
     judgement: Judgement = field(repr=False)
     gamma: float | None = None
-    kind: str = "tabular"
+    kind: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the required keys at the top level, then everything else."""
@@ -85,4 +86,12 @@ class Comparison:
 
     def summary(self) -> str:
         """The text ``rlbasics compare`` prints: written by the truth of this kind."""
-        return TRUTHS[self.kind].summarize(self)
+        return TRUTHS[self.kind or _kind_of_metrics(self.metrics)].summarize(self)
+
+
+def _kind_of_metrics(metrics: dict[str, Any]) -> str:
+    """The kind of a result built by hand without ``kind`` (compare always sets it): read
+    off its metrics, as summaries were chosen before results carried their kind."""
+    if "tasks" in metrics:
+        return "bandit"
+    return "lq" if "theta1" in metrics else "tabular"

@@ -2,7 +2,8 @@
 one JSON writer.
 
 A leaf of :mod:`baselines` (it imports nothing from it), so that ``compare``, ``report``,
-``sweep`` and the CLI share one writer instead of each keeping its own.
+``sweep`` and the CLI share one writer instead of each keeping its own. (Importing it still
+runs ``baselines/__init__``, which loads ``compare``'s path: gymnasium and the env layer.)
 """
 
 from __future__ import annotations

@@ -64,11 +64,12 @@ def plan_run(
     tasks: int | None = None,
     gamma: float | None = None,
 ) -> RunPlan:
-    """Everything :func:`compare` checks before it trains: the env id, the learner and
-    whether it can learn this env, every hyperparameter name and value (a tabular
-    learner's by the learner itself, an SB3 learner's by :func:`check_sb3_values`), the
-    budget, ``eval_freq``, ``tasks`` and ``gamma``. Raises ValueError naming the argument
-    and its allowed values; sweeps call it on every run before starting any."""
+    """Everything :func:`~baselines.compare.compare` checks before it trains: the env id,
+    the learner and whether it can learn this env, every hyperparameter name and value (a
+    tabular learner's by the learner itself, an SB3 learner's by
+    :func:`~baselines.values.check_sb3_values`), the budget, ``eval_freq``, ``tasks`` and
+    ``gamma``. Raises ValueError naming the argument and its allowed values; sweeps call it
+    on every run before starting any."""
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
     env_id = resolve_env_id(env_id)

@@ -286,10 +286,10 @@ def _env_axes(n: int, rows: int = 1) -> tuple[plt.Figure, np.ndarray]:
 
 
 def score_distributions_figure(distributions: list[ScoreDistribution], path: Path) -> None:
-    """Per env, each group's run-score distribution (:func:`baselines.report.
-    score_distributions`): the fraction of its runs whose exact normalised score is at least
-    τ, with its 95% bootstrap band; the exact optimum (τ = 1) and uniform random (τ = 0)
-    marked."""
+    """Per env, each group's run-score distribution
+    (:func:`~baselines.report.score_distributions`): the fraction of its runs whose exact
+    normalised score is at least τ, with its 95% bootstrap band; the exact optimum (τ = 1)
+    and uniform random (τ = 0) marked."""
     fig, axes = _env_axes(len(distributions))
     for ax, dist in zip(axes[0], distributions, strict=True):
         ax.set_title(dist.env_id, fontsize=9)

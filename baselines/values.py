@@ -1,7 +1,7 @@
 """Checks of the hyperparameter values a learner is given, before anything trains.
 
 A leaf of :mod:`baselines` (it imports only :mod:`rl_envs.checks`): ``compare``'s plan,
-the sweep file's checks and the SB3 runner share one table of how each SB3 (and rl-zoo3
+and so a sweep's checks (they plan every run), read one table of how each SB3 (and rl-zoo3
 run) hyperparameter is checked, so ``learning_rate: abc`` gets one message everywhere. The
 tabular learners check their own keyword arguments (their first step runs those checks).
 """

@@ -264,3 +264,32 @@ def test_an_sb3_actor_without_preference_is_the_uniform_policy():
     metrics = _truth("RLBasics/GridWorld-v0").judge(read_tabular(agent, 25)).metrics
     assert metrics["normalized_score"] == 0.0
     assert metrics["tied_states"] == 25 and metrics["reached_optimum"] is False
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"Q": np.zeros((1, 2)), "gamma": 0.9},  # was AttributeError: no attribute 'gamma'
+        {"V": np.zeros(1), "evaluates": [0]},  # was "a bandit has no state to predict"
+    ],
+)
+def test_judge_names_an_env_with_no_exact_model(kwargs):
+    """An env with no truth (CartPole) was taken for a bandit by judge's checks."""
+    with pytest.raises(TypeError, match=r"^CartPoleEnv has no exact tabular model"):
+        judge("CartPole-v1", **kwargs)
+
+
+def test_a_result_built_by_hand_without_its_kind_summarises_as_its_metrics_say():
+    """compare sets a result's kind; one built without it (kind None) is summarised by the
+    truth its metrics belong to, as before results carried their kind."""
+    from baselines.comparison import Comparison
+
+    lq = {"normalized_score": 0.9, "return_greedy": -57.2, "return_optimal": -51.5,
+          "return_best_stationary": -51.6, "control_error_max": 0.1, "affine_residual_max": 0.0,
+          "theta1": -1.0}  # fmt: skip
+    fields = dict(env_id="RLBasics/LinearQuadratic-v0", algo="ppo", timesteps=10, seed=0,
+                  hyperparams={}, curve=[], steps_to_optimal=None, first_optimal=None,
+                  timesteps_trained=10, wall_seconds=0.0, report="", judgement=None)  # fmt: skip
+    text = Comparison(metrics=lq, **fields).summary()
+    assert "normalised score      0.9000   (J*/J, exact)" in text
+    assert text == Comparison(metrics=lq, kind="lq", **fields).summary()

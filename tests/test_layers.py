@@ -54,10 +54,17 @@ LAYERS: dict[str, int] = {
     "baselines.plots": 17,
     "baselines.compare": 18,
     "baselines.geron": 19,
-    "baselines.sweep": 19,
-    "baselines.report": 20,
-    "baselines.cli": 21,
-    "baselines": 21,
+    "baselines.sweep.lines": 19,  # the sweep package, bottom up
+    "baselines.sweep.spec": 20,
+    "baselines.sweep.store": 21,
+    "baselines.sweep.worker": 22,
+    "baselines.sweep.pool": 23,
+    "baselines.sweep.ray_backend": 23,
+    "baselines.sweep.runner": 24,
+    "baselines.sweep": 25,
+    "baselines.report": 26,
+    "baselines.cli": 27,
+    "baselines": 27,
 }
 
 
@@ -83,7 +90,9 @@ def _type_checking_only(node: ast.AST) -> bool:
 
 
 def _imports(tree: ast.AST) -> list[tuple[int, str, tuple[str, ...]]]:
-    """``(line, module, names)`` of every import that runs, in functions too."""
+    """``(line, module, names)`` of every import that runs, in functions too, and of every
+    ``importlib.import_module("literal")``; a relative import (the package writes none,
+    and this graph would not place it) is a ValueError."""
     found = []
     stack = [tree]
     while stack:
@@ -93,10 +102,26 @@ def _imports(tree: ast.AST) -> list[tuple[int, str, tuple[str, ...]]]:
             continue
         if isinstance(node, ast.Import):
             found += [(node.lineno, alias.name, ()) for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                raise ValueError(f"line {node.lineno}: a relative import; write the full name")
             found.append((node.lineno, node.module, tuple(a.name for a in node.names)))
+        elif _import_module_literal(node):
+            found.append((node.lineno, node.args[0].value, ()))
         stack.extend(ast.iter_child_nodes(node))
     return found
+
+
+def _import_module_literal(node: ast.AST) -> bool:
+    """``importlib.import_module("x")`` or ``import_module("x")`` with a string literal."""
+    if not (isinstance(node, ast.Call) and node.args):
+        return False
+    func = node.func
+    name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
+    first = node.args[0]
+    return (
+        name == "import_module" and isinstance(first, ast.Constant) and isinstance(first.value, str)
+    )
 
 
 def _ours(name: str) -> str | None:
@@ -142,9 +167,12 @@ def test_the_graph_sees_imports_inside_functions_and_skips_type_checking(tmp_pat
         "if TYPE_CHECKING:\n    from baselines.compare import Comparison\n"
         "else:\n    import baselines.files\n"
         "def f():\n    from baselines import plots\n"
+        "def g():\n    return importlib.import_module('baselines.report')\n"
     )
     found = {module for _, module, _ in _imports(tree)}
-    assert found == {"typing", "rl_envs.model", "baselines.files", "baselines"}
+    assert found == {"typing", "rl_envs.model", "baselines.files", "baselines", "baselines.report"}
+    with pytest.raises(ValueError, match="line 2: a relative import"):
+        _imports(ast.parse("import os\nfrom . import compare\n"))
     assert _ours("baselines.plots") == "baselines.plots"
     assert _ours("rl_envs.solvers.lq_solve") == "rl_envs.solvers"
     assert _ours("numpy") is None

@@ -434,3 +434,44 @@ def test_report_without_the_sweep_extra_says_how_to_get_it(monkeypatch, tmp_path
     monkeypatch.setitem(sys.modules, "arch.bootstrap", None)
     with pytest.raises(SystemExit, match=r"needs the sweep extra .*-e '\.\[sweep\]'"):
         main(["report", str(tmp_path)])
+
+
+def test_the_first_unused_hyperparams_table_in_file_order_is_named():
+    """Several top-level tables for algos no grid runs: the first one in the file is named,
+    whatever the hash seed (the check walked a set: sarsa or td0 by PYTHONHASHSEED)."""
+    text = SMALL + "\n[hyperparams.td0]\nalpha = 0.2\n[hyperparams.sarsa]\nalpha = 0.2\n"
+    code = (
+        "import sys\nfrom baselines.sweep import SweepError, parse_sweep\n"
+        "try:\n    parse_sweep(sys.stdin.read(), source='s.toml')\n"
+        "except SweepError as exc:\n    print(exc)\n"
+    )
+    seen = set()
+    for seed in range(6):
+        out = subprocess.run(
+            [sys.executable, "-c", code],
+            input=text,
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONHASHSEED": str(seed)},
+        )
+        seen.add(out.stdout.strip())
+    assert seen == {"s.toml:6: hyperparams for td0, which no grid runs"}
+
+
+@pytest.mark.parametrize(
+    ("setting", "shown"),
+    [
+        ("timesteps = 2026-12-15", "datetime.date(2026, 12, 15)"),
+        ("eval_freq = 07:32:00", "datetime.time(7, 32)"),
+        ("tasks = 2026-12-15T07:32:00", "datetime.datetime(2026, 12, 15, 7, 32)"),
+    ],
+)
+def test_a_toml_date_is_refused_at_its_line(setting, shown):
+    """TOML dates and times were taken as values and crashed the plan with a traceback
+    (TypeError: Object of type date is not JSON serializable)."""
+    text = 'envs = ["RLBasics/GridWorld-v0"]\nalgos = ["q-learning"]\nseeds = 1\n' + setting + "\n"
+    key = setting.split(" ")[0]
+    with pytest.raises(SweepError) as info:
+        parse_sweep(text, source="d.toml")
+    assert str(info.value).startswith(f"d.toml:4: {key} must be a positive integer, got {shown}")

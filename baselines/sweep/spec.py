@@ -120,7 +120,7 @@ def resolve(cfg: RunConfig) -> dict[str, Any]:
     and ``judge``, the version of the judging rules (:data:`~baselines.truth.JUDGE`), so that a
     store's rows judged by older rules are never reused as finished runs.
     Raises what plan_run raises."""
-    from baselines.compare import plan_run
+    from baselines.plan import plan_run
     from baselines.truth import JUDGE
 
     plan = plan_run(
@@ -188,8 +188,9 @@ def parse_sweep(text: str, *, name: str = "sweep", source: str = "<sweep>") -> S
     if not runs:
         lines.fail(None, (), "the sweep has no runs")
     used = {run.algo for run in runs}
-    for algo in (defaults.get("hyperparams") or {}).keys() - used:
-        lines.fail(None, ("hyperparams", algo), f"hyperparams for {algo}, which no grid runs")
+    for algo in defaults.get("hyperparams") or {}:  # in file order: the first one is named
+        if algo not in used:
+            lines.fail(None, ("hyperparams", algo), f"hyperparams for {algo}, which no grid runs")
     return Sweep(name=name, text=text, runs=runs, source=source)
 
 
@@ -312,7 +313,7 @@ class _Grid:
 def _read_grid(scope: _Scope) -> _Grid:
     """A grid's settings, each checked, in the order a refusal cites the first bad one:
     envs, algos, seeds, timesteps, eval_freq, tasks, hyperparams."""
-    from baselines.compare import ALGOS
+    from baselines.algos import ALGOS
 
     envs, envs_at = _names(scope, "envs", rl_envs.ENV_IDS, "env")
     algos, algos_at = _names(scope, "algos", ALGOS, "algo")
@@ -396,7 +397,16 @@ def _swept(found: tuple[Any, int | None], listable: bool = False) -> list[Any]:
     swept, else the value alone. ``plan_run`` checks them, with the setting's line."""
     value = found[0]
     items = value if listable and isinstance(value, list) and value else [value]
-    return list({_canonical(v): v for v in items}.values())
+    return list({_key(v): v for v in items}.values())
+
+
+def _key(value: Any) -> str:
+    """A value's identity for repeats: its canonical JSON, or its repr for what JSON cannot
+    hold (a TOML date), which the setting's check then refuses at its line."""
+    try:
+        return _canonical(value)
+    except TypeError:
+        return repr(value)
 
 
 def _hyperparams(scope: _Scope, algos: Sequence[str]) -> _Overrides:
@@ -474,7 +484,7 @@ def _check_hyperparams(
 ) -> None:
     """Every overridden name is one of ``algo``'s hyperparameters (the budget is
     ``timesteps``), then every value is JSON (a number, string, boolean or list)."""
-    from baselines.compare import hyperparameter_names
+    from baselines.plan import hyperparameter_names
 
     valid = hyperparameter_names(algo) - {"n_timesteps"}
     for key in params:

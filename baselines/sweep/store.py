@@ -248,7 +248,7 @@ class Store:
 def _shape_problem(row: Any) -> str | None:
     """What :meth:`Store.problem` asks first: an object with every key, each of its type,
     and a known status."""
-    from baselines.compare import REQUIRED_KEYS
+    from baselines.comparison import REQUIRED_KEYS
 
     if not isinstance(row, dict):
         return f"not a row: a JSON {_json_type(row)}, not an object"
@@ -293,7 +293,7 @@ def _identity_problem(name: str, row: dict[str, Any]) -> str | None:
 def _metrics_problem(row: dict[str, Any]) -> str | None:
     """An ok row's numbers as the report reads them: the metrics (finite but for
     :data:`DIVERGING`), the budget, the steps to the optimum."""
-    from baselines.compare import REQUIRED_KEYS
+    from baselines.comparison import REQUIRED_KEYS
 
     metrics = [k for k in REQUIRED_KEYS if k not in ("env_id", "algo", "seed", "timesteps")]
     for key in [*metrics, "return_optimal"]:

@@ -4,7 +4,8 @@ A *truth* knows a system's exact optimum and turns whatever a learner exposes in
 :class:`Judgement`: a flat dict of metrics (the keys ``rlbasics compare --json`` prints)
 plus the arrays behind them. One class per kind of system owns everything kind-specific
 (judging, the verdict, the text, which figures), so :func:`compare
-<baselines.compare.compare>` talks only to the :class:`Truth` interface:
+<baselines.compare.compare>` judges, summarises and draws through the :class:`Truth`
+interface alone:
 
 ==================  =========================================================================
 ``core``            the protocol, the greedy set (exact ties), the normalised score, curves

@@ -118,10 +118,14 @@ class Judgement:
 
 class Truth(Protocol):
     """What :func:`~baselines.compare.compare` needs from a system's exact solution: one
-    class per kind of system owns everything that differs between kinds (judging, the
-    verdict, the text, which figures), so no other module asks which kind it holds."""
+    class per kind of system owns what differs between kinds in judging a learner (the
+    metrics, the verdict, the text, which figures), so the writer and the summary never ask
+    which kind they hold. (Which learners fit a kind is the planner's question, and how an
+    SB3 agent is read out the read-out's: they ask :attr:`kind`, decided once by
+    :func:`~baselines.truth.select.kind_of`.)"""
 
-    #: The kind of system: ``"tabular"``, ``"bandit"`` or ``"lq"`` (:data:`TRUTHS`' keys).
+    #: The kind of system: ``"tabular"``, ``"bandit"`` or ``"lq"``
+    #: (:data:`~baselines.truth.select.TRUTHS`' keys).
     kind: ClassVar[str]
     #: Whether the discount is the system's own (a bandit's 0, the LQ system's 1) rather
     #: than the user's to choose.

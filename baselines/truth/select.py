@@ -74,7 +74,7 @@ def judge(
             (``"FrozenLake-v1"``) is judged on the exact model of its ``P`` table, under
             the ``gamma`` you give.
         Q: ``(S, A)`` action values (bandit: ``(k,)``); the greedy choice is the set of
-            actions at the maximum (exact ties), see :func:`greedy_actions`.
+            actions at the maximum (exact ties), see :func:`~baselines.truth.core.greedy_actions`.
         V: ``(S,)`` state values: with ``Q`` or ``probs`` judged against what they
             estimate (``V*``; the exact value of ``probs``); with ``evaluates``, a
             prediction of that policy's ``v_π``.
@@ -139,7 +139,7 @@ def _check_what_is_judged(
         )
     if evaluates is not None and (Q is not None or probs is not None):
         raise ValueError("evaluates is for a prediction (V alone); drop Q and probs")
-    if kind == "tabular":
+    if kind != "bandit":  # tabular, or no truth at all (truth_for names that)
         return
     if evaluates is not None:
         raise ValueError("evaluates is for tabular envs (a bandit has no state to predict)")

@@ -50,8 +50,9 @@ def _search(
     reached (``n`` first) and, with ``parents``, each node's parent in the search tree."""
     n = graph.shape[0]
     ptr = np.append(graph.indptr, graph.indptr[-1] + seeds.size)
-    indices = np.concatenate([graph.indices, seeds])
-    rooted = Sparse((np.ones(ptr[-1], bool), indices, ptr), shape=(n + 1, n + 1))
+    indices = np.concatenate([graph.indices, seeds.astype(graph.indices.dtype, copy=False)])
+    # float64 entries: the search takes them as they are (bool ones would be copied first)
+    rooted = Sparse((np.ones(ptr[-1]), indices, ptr), shape=(n + 1, n + 1))
     found = scipy.sparse.csgraph.breadth_first_order(
         rooted, n, directed=True, return_predecessors=parents
     )
@@ -94,9 +95,15 @@ def depths(graph: Sparse, seeds: NDArray[np.intp]) -> NDArray[np.int64]:
 def chain_graph(P_pi: NDArray[np.float64] | Sparse, *, reverse: bool = False) -> Sparse:
     """The graph of a Markov chain ``P_π`` (dense or sparse ``(S, S)``): an edge ``s -> t``
     wherever ``P_π[s, t] > 0`` (``t -> s`` with ``reverse``)."""
-    rows, cols = P_pi.nonzero()  # entries are >= 0: nonzero is positive
+    S = P_pi.shape[0]
+    if isinstance(P_pi, np.ndarray):  # np.nonzero lists the entries row by row: CSR as it is
+        rows, cols = (P_pi.T if reverse else P_pi).nonzero()  # entries >= 0: nonzero is > 0
+        ptr = np.zeros(S + 1, np.int64)
+        np.cumsum(np.bincount(rows, minlength=S), out=ptr[1:])
+        return Sparse((np.ones(cols.size), cols, ptr), shape=(S, S))
+    rows, cols = P_pi.nonzero()
     src, dst = (cols, rows) if reverse else (rows, cols)
-    return Sparse((np.ones(src.size, bool), (src, dst)), shape=P_pi.shape)
+    return Sparse((np.ones(src.size), (src, dst)), shape=(S, S))
 
 
 def action_graph(

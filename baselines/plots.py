@@ -27,11 +27,50 @@ if TYPE_CHECKING:
     from baselines.report import ScoreDistribution
 
 
-def _save_figure(fig: plt.Figure, path: Path) -> None:
-    """Every figure is written the same way: tight layout, PNG at 110 dpi, then closed."""
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=110)
+def _save_figure(fig: plt.Figure, path: Path, *, layout: bool = True) -> None:
+    """Every figure is written the same way: tight layout (unless ``layout`` is False: a
+    colour bar shared by several axes), PNG at 110 dpi cropped to what is drawn (legends
+    outside the axes included), then closed."""
+    if layout:
+        fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
+
+
+#: Per env class, the cell characters of its ``desc`` marked on the value pictures, and how.
+_MARKERS = {
+    "GridWorldEnv": {"A": "A", "a": "A′", "B": "B", "b": "B′"},
+    "CliffRoomEnv": {"S": "S", "G": "G", "R": "red"},
+    "RobotRoomEnv": {"S": "S", "+": "exit", "-": "exit"},
+}
+#: Exits whose value is shown as their reward (the env keyword argument that sets it): the
+#: episode ends on entering them, so V there is 0, but the book's picture shows the reward.
+_EXIT_REWARDS = {"RobotRoomEnv": {"+": "goal_reward", "-": "pit_reward"}}
+
+
+def _env_kwarg(env, name: str) -> float:
+    """The value ``env`` was built with for keyword ``name``: its spec's, else the default."""
+    import inspect
+
+    spec = getattr(env, "spec", None)
+    if spec is not None and name in (spec.kwargs or {}):
+        return float(spec.kwargs[name])
+    return float(inspect.signature(type(env).__init__).parameters[name].default)
+
+
+def exit_rewards(env) -> dict[int, float]:
+    """``state -> reward`` of the exits a value picture shows by their reward."""
+    names = _EXIT_REWARDS.get(type(env).__name__, {})
+    chars = env.layout.chars
+    return {int(s): _env_kwarg(env, names[c]) for s, c in enumerate(chars) if c in names}
+
+
+def _shown_values(env, values: np.ndarray) -> np.ndarray:
+    """``values`` with every exit of :func:`exit_rewards` replaced by its reward."""
+    shown = np.array(values, dtype=float)
+    for s, reward in exit_rewards(env).items():
+        shown[s] = reward
+    return shown
 
 
 def _heatmap(
@@ -41,22 +80,48 @@ def _heatmap(
     actions: np.ndarray,
     title: str,
     wrong: np.ndarray | None = None,
+    limits: tuple[float, float] | None = None,
 ):
-    """Values as colours, actions as arrows; ``wrong`` (``(S,)`` bool) cells framed in red."""
+    """Values as colours (on the colour scale ``limits``), actions as arrows (or words, for
+    envs whose actions are not moves), walls grey, the env's special cells
+    (:data:`_MARKERS`) named in their corner; ``wrong`` (``(S,)`` bool) cells framed in red."""
     env = truth.env
-    grid = env.to_grid(values)
+    shown = _shown_values(env, values)
+    grid = env.to_grid(shown)
     finite = grid[np.isfinite(grid)]
-    im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=finite.min(), vmax=finite.max())
-    symbols = np.array(list(env.action_symbols))
+    low, high = limits if limits is not None else (finite.min(), finite.max())
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.45")  # walls grey
+    im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=low, vmax=high)
+    model = env.model
+    words = model.action_names is not None and env.action_symbols != "↑→↓←"
+    symbols = np.array(list(model.action_names if words else env.action_symbols))
+    markers = _MARKERS.get(type(env).__name__, {})
+    exits = exit_rewards(env)
     for s, (r, c) in enumerate(env.layout.cells):
-        label = "·" if env.model.terminal[s] else "".join(symbols[actions[s]])
-        ax.text(
-            c, r, f"{label}\n{values[s]:.2f}", ha="center", va="center", fontsize=8, color="white"
-        )
+        if s in exits:
+            label, number = "", f"{exits[s]:+g}"
+        else:
+            sep = ", " if words else ""
+            label = "·" if model.terminal[s] else sep.join(symbols[actions[s]])
+            number = f"{values[s]:.2f}"
+        if model.state_names is not None and words:  # no grid: the state's name
+            label = f"{model.state_names[s]}: {label}"
+        ax.text(c, r + 0.08, f"{label}\n{number}", ha="center", va="center", fontsize=8,
+                color="white")  # fmt: skip
+        char = env.layout.chars[s]
+        if char in markers:
+            ax.text(c - 0.44, r - 0.42, markers[char], ha="left", va="top", fontsize=8,
+                    fontweight="bold", color="#ff6666" if char == "R" else "white",
+                    gid=f"marker:{markers[char]}")  # fmt: skip
+        if char == "R" and "R" in markers:  # a red (penalty) cell: hatched in red
+            ax.add_patch(plt.Rectangle((c - 0.5, r - 0.5), 1, 1, fill=False, ec="#ff6666",
+                                       hatch="//", lw=0))  # fmt: skip
         if wrong is not None and wrong[s]:
             ax.add_patch(
                 plt.Rectangle((c - 0.46, r - 0.46), 0.92, 0.92, fill=False, ec="red", lw=2)
             )
+    for r, c in zip(*np.nonzero(np.isnan(grid)), strict=True):  # walls
+        ax.text(c, r, "wall", ha="center", va="center", fontsize=7, color="0.85")
     ax.set_title(title, fontsize=9)
     ax.set_xticks([])
     ax.set_yticks([])
@@ -64,7 +129,8 @@ def _heatmap(
 
 
 def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None:
-    """Exact V* with every optimal action, beside the learned values with the greedy action."""
+    """Exact V* with every optimal action, beside the learned values with the greedy action,
+    on one colour scale (the panels compare)."""
     a = judgement.arrays
     if "evaluates" in a:  # a prediction learner: v_π of the evaluated policy vs V̂
         acts = a["evaluates"] > 0
@@ -72,26 +138,37 @@ def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None
             ("v_π (exact), π's actions", a["V_pi"], acts, None),
             ("learned V̂", a["V_hat"], acts, None),
         ]
-        return _panels(truth, panels, path)
+        return _panels(truth, panels, path, "value: v_π (exact), V̂ (learned)")
     greedy = a["greedy_mask"]
     # a state is wrong when its greedy set holds an action that is not optimal
     wrong = (greedy & ~truth.solution.optimal_actions).any(axis=1) & ~truth.model.terminal
     optimal = truth.solution.optimal_actions
     panels = [("V* and all optimal actions (exact)", a["V_star"], optimal, None)]
     label = "greedy actions (all tied maxima;\nred: a non-optimal one among them)"
+    names = ["V* (exact)"]
     if "V_hat" in a:
         panels.append((f"learned V̂, {label}", a["V_hat"], greedy, wrong))
+        names.append("V̂ (learned)")
     if "V_pi" in a:
         panels.append((f"exact V^π of the learned policy,\n{label}", a["V_pi"], greedy, wrong))
-    _panels(truth, panels, path)
+        names.append("V^π (exact)")
+    _panels(truth, panels, path, "value: " + ", ".join(names))
 
 
-def _panels(truth: TabularTruth, panels: list, path: Path) -> None:
+def _panels(truth: TabularTruth, panels: list, path: Path, cbar_label: str) -> None:
+    """The panels side by side on one colour scale, with one labelled colour bar."""
     rows, cols = truth.env.layout.shape
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.2 * len(panels), 0.4 + 3.2 * rows / cols))
-    for ax, (title, values, actions, wrong) in zip(np.atleast_1d(axes), panels, strict=True):
-        fig.colorbar(_heatmap(ax, truth, values, actions, title, wrong), ax=ax, shrink=0.8)
-    _save_figure(fig, path)
+    shown = np.concatenate([_shown_values(truth.env, p[1]) for p in panels])
+    shown = shown[np.isfinite(shown)]
+    limits = (float(shown.min()), float(shown.max()))
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.4 * len(panels) + 0.8,
+                                                      0.6 + 3.2 * rows / cols))  # fmt: skip
+    axes = np.atleast_1d(axes)
+    for ax, (title, values, actions, wrong) in zip(axes, panels, strict=True):
+        im = _heatmap(ax, truth, values, actions, title, wrong, limits)
+    bar = fig.colorbar(im, ax=list(axes), shrink=0.8)
+    bar.set_label(cbar_label + " (one scale)", fontsize=8)
+    _save_figure(fig, path, layout=False)
 
 
 def curve_figure(result: Comparison, path: Path) -> None:

@@ -31,7 +31,15 @@ def policy_symbols(env: TabularEnv, optimal: np.ndarray) -> np.ndarray:
     return grid
 
 
+#: Between the cells of a policy grid in which some cell holds several (tied) actions.
+CELL_SEPARATOR = " │ "
+
+
 def symbol_grid(grid: np.ndarray) -> str:
-    """A grid of strings (from :func:`policy_symbols`) as right-aligned text."""
+    """A grid of strings (from :func:`policy_symbols`) as right-aligned text, every cell
+    as wide as the widest. When some cell holds several symbols (tied optimal actions),
+    cells are separated by :data:`CELL_SEPARATOR`, so that ``→`` beside ``↑→↓←`` reads as
+    two cells; with one symbol per cell they are separated by a space."""
     width = max(2, max(len(s) for s in grid.ravel()))
-    return "\n".join(" ".join(s.rjust(width) for s in row) for row in grid)
+    sep = CELL_SEPARATOR if any(len(s) > 1 for s in grid.ravel()) else " "
+    return "\n".join(sep.join(s.rjust(width) for s in row) for row in grid)

@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from rl_envs.cli import count_type, error_line, gamma_type, seed_type
+from rl_envs.cli import count_type, error_line, gamma_type, parse_kwarg, seed_type
 from rl_envs.lq_system import LQSystem
 
 __all__ = ["EXTRA_MODULES", "register"]
@@ -99,6 +99,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 progress_bar=not args.no_progress,
                 tasks=args.tasks,
                 gamma=args.gamma,
+                env_kwargs=dict(getattr(args, "env_kwarg", [])),  # `lq --method ppo`: none
             )
         except (ValueError, TypeError, OSError, RuntimeError) as exc:
             raise SystemExit(f"rlbasics: {error_line(exc)}") from None
@@ -108,6 +109,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print(result.report)
     print()
     print(result.summary())
+    if result.env_kwargs:
+        made = ", ".join(f"{k}={v!r}" for k, v in result.env_kwargs.items())
+        print(f"env made with {made}")
     if args.out:
         names = sorted(p.name for p in Path(args.out).iterdir() if not p.name.startswith("."))
         files = [n for n in names if not n.startswith("task-")]
@@ -162,9 +166,24 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="bandit envs: independent tasks, a fresh agent on each (default 20)",
     )
+    _add_env_kwarg(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_compare)
+
+
+def _add_env_kwarg(p: argparse.ArgumentParser) -> None:
+    """``-k/--env-kwarg KEY=VALUE``, read as ``rlbasics solve -k`` reads it."""
+    p.add_argument(
+        "-k",
+        "--env-kwarg",
+        type=parse_kwarg,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="env keyword argument (repeatable; VALUE a Python literal), e.g. "
+        'step_reward=-2 or \'desc=["S..+", "...-"]\' (rlbasics envs lists each env\'s)',
+    )
 
 
 # ------------------------------------------------------------------------------- bandit
@@ -276,6 +295,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
             dqn=not args.no_dqn,
             dqn_steps=args.dqn_steps,
             gamma=args.gamma,
+            env_kwargs=dict(args.env_kwarg),
         )
     except (ValueError, TypeError, OSError, RuntimeError) as exc:
         raise SystemExit(f"rlbasics: {error_line(exc)}") from None
@@ -289,6 +309,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
     curves = [data.sweeps, *data.learners]
     table = {
         "env_id": data.env_id,
+        **({"env_kwargs": data.env_kwargs} if data.env_kwargs else {}),
         "gamma": data.gamma,
         "Q_star": data.Q_star.tolist(),  # an unavailable action's -inf: null
         "curves": [
@@ -344,6 +365,7 @@ def _add_figure(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="discount (default: the env's textbook gamma; needed for toy_text envs)",
     )
+    _add_env_kwarg(p)
     p.add_argument("--out", default=".", help="directory for figure-18-9.png and .json")
     p.set_defaults(func=cmd_figure)
 

@@ -90,6 +90,7 @@ def compare(
     verbose: int = 0,
     tasks: int | None = None,
     gamma: float | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> Comparison:
     """Train ``algo`` on ``env_id`` and judge it against the env's exact solution.
 
@@ -120,6 +121,11 @@ def compare(
             env's textbook gamma; required for gymnasium's toy_text envs, which have none,
             e.g. ``FrozenLake-v1``); it replaces the hyperparameters' own ``gamma``.
             Bandits and the LQ system have a fixed one.
+        env_kwargs: keyword arguments every env of the run is made with
+            (``gym.make(env_id, **env_kwargs)``: the learner's, SB3's and the one the
+            exact truth is solved on), e.g. ``{"desc": ["S..+", "...-"]}`` for your own
+            map; checked by making the env once before anything trains. A bandit's tasks
+            are drawn by compare (``q_star`` is refused).
     """
     seed = check_seed("seed", seed)
     plan = plan_run(
@@ -130,14 +136,18 @@ def compare(
         eval_freq=eval_freq,
         tasks=tasks,
         gamma=gamma,
+        env_kwargs=env_kwargs,
     )
     env_id, entry, budget = plan.env_id, plan.entry, plan.budget
     if out is not None:
         out = check_writable(out)
         # result.json is written last and marks a finished run: never leave a stale one
         (out / "result.json").unlink(missing_ok=True)
-    run = TrainingRun(env_id, algo, budget, seed, entry, plan.eval_freq, progress_bar, verbose, out)
-    env = gym.make(env_id)
+    run = TrainingRun(
+        env_id, algo, budget, seed, entry, plan.eval_freq, progress_bar, verbose, out,
+        plan.env_kwargs,
+    )  # fmt: skip
+    env = gym.make(env_id, **plan.env_kwargs)
     try:
         if algo in LEARNERS:
             result, truth = train_tabular(run, truth_for(env, gamma=plan.gamma))

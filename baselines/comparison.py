@@ -49,6 +49,7 @@ class Comparison:
         gamma: the discount it was trained with and judged under.
         kind: the kind of system judged (:attr:`baselines.truth.Truth.kind`); None (a
             result built by hand) reads it off the metrics.
+        env_kwargs: the keyword arguments the env was made with (``{}``: the shipped env).
     """
 
     env_id: str
@@ -66,14 +67,20 @@ class Comparison:
     judgement: Judgement = field(repr=False)
     gamma: float | None = None
     kind: str | None = None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: the required keys at the top level, then everything else."""
+        """JSON-ready: the required keys at the top level, then everything else;
+        ``env_kwargs`` only if the env was made with some (so a shipped env's result has
+        the keys it always had)."""
+        kwargs = {k: _plain(v) for k, v in self.env_kwargs.items()}
+        made = {"env_kwargs": kwargs} if kwargs else {}
         return {
             "env_id": self.env_id,
             "algo": self.algo,
             "timesteps": self.timesteps,
             "seed": self.seed,
+            **made,
             "gamma": self.gamma,
             **self.metrics,
             "wall_seconds": self.wall_seconds,
@@ -87,6 +94,15 @@ class Comparison:
     def summary(self) -> str:
         """The text ``rlbasics compare`` prints: written by the truth of this kind."""
         return TRUTHS[self.kind or _kind_of_metrics(self.metrics)].summarize(self)
+
+
+def _plain(value: Any) -> Any:
+    """An env keyword argument as JSON holds it: a tuple or array (a ``desc``) as a list."""
+    if hasattr(value, "tolist"):  # a NumPy array or scalar
+        value = value.tolist()
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return jsonable(value)
 
 
 def _kind_of_metrics(metrics: dict[str, Any]) -> str:

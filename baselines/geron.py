@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from baselines.tabular import q_learning
@@ -40,6 +39,7 @@ class ErrorCurves:
     Q_star: np.ndarray
     sweeps: ErrorCurve
     learners: list[ErrorCurve]
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
 
 
 def _q_error(truth: TabularTruth, Q: np.ndarray) -> float:
@@ -56,6 +56,7 @@ def error_curves(
     dqn_steps: int | None = None,
     points: int = 100,
     gamma: float | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> ErrorCurves:
     """The three curves on ``env_id``.
 
@@ -65,15 +66,17 @@ def error_curves(
     (default: the shipped budget) and its curve is that run's exact ``q_error_max``.
     ``gamma``: the discount (default: the env's textbook one; required for a gymnasium
     toy_text env such as ``FrozenLake-v1``, whose exact model is read off its ``P`` table).
+    ``env_kwargs``: what the env (and DQN's) is made with, e.g. your own ``desc``.
     """
-    from baselines.compare import plan_run, resolve_env_id
+    from baselines.plan import make_env, plan_run, resolve_env_id
 
     env_id = resolve_env_id(env_id)
     sweeps, steps = check_int("sweeps", sweeps, low=1), check_int("steps", steps, low=1)
     seed, points = check_seed("seed", seed), check_int("points", points, low=1)
     dqn = check_choice("dqn", dqn, (True, False))
     gamma = None if gamma is None else check_gamma(gamma)
-    env = gym.make(env_id)
+    env = make_env(env_id, env_kwargs)  # a bad keyword argument: "env_kwargs: ..."
+    env_kwargs = dict(env_kwargs or {})
     if kind_of(env) != "tabular":
         env.close()
         raise ValueError(
@@ -85,7 +88,7 @@ def error_curves(
         raise ValueError(f"{env_id} has no textbook gamma: give one (--gamma G, gamma=G)")
     truth = TabularTruth.from_env(env, gamma=gamma)
     if dqn:  # DQN's settings too, before anything runs
-        plan_run(env_id, algo="dqn", timesteps=dqn_steps, gamma=gamma)
+        plan_run(env_id, algo="dqn", timesteps=dqn_steps, gamma=gamma, env_kwargs=env_kwargs)
     Q_star = truth.solution.Q
     Q = np.where(np.isfinite(Q_star), 0.0, -np.inf)  # Géron's Q_0
     sweep_err = [_q_error(truth, Q)]
@@ -115,7 +118,9 @@ def error_curves(
     if dqn:
         from baselines.compare import compare
 
-        result = compare(env_id, algo="dqn", timesteps=dqn_steps, seed=seed, gamma=gamma)
+        result = compare(
+            env_id, algo="dqn", timesteps=dqn_steps, seed=seed, gamma=gamma, env_kwargs=env_kwargs
+        )
         learners.append(
             ErrorCurve(
                 "DQN (SB3, shipped hyperparameters)",
@@ -125,4 +130,4 @@ def error_curves(
             )
         )
     env.close()
-    return ErrorCurves(env_id, truth.gamma, Q_star, sweeps_curve, learners)
+    return ErrorCurves(env_id, truth.gamma, Q_star, sweeps_curve, learners, env_kwargs)

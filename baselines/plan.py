@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +23,15 @@ from baselines.truth import TRUTHS, is_toy_text, kind_of
 from baselines.values import check_sb3_values, yaml_hint
 from rl_envs.checks import check_gamma, check_int
 
-__all__ = ["BANDIT_TASKS", "RunPlan", "hyperparameter_names", "plan_run", "resolve_env_id"]
+__all__ = [
+    "BANDIT_TASKS",
+    "RunPlan",
+    "check_env_kwargs",
+    "hyperparameter_names",
+    "make_env",
+    "plan_run",
+    "resolve_env_id",
+]
 
 #: Independent tasks ``compare`` trains on for a bandit, unless told otherwise.
 BANDIT_TASKS = 20
@@ -42,6 +50,8 @@ class RunPlan:
         tasks: bandit tasks, None for every other env.
         gamma: the discount asked for (None: the env's own).
         kind: the kind of system judged (:func:`baselines.truth.kind_of`).
+        env_kwargs: the keyword arguments every env of the run is made with
+            (``gym.make(env_id, **env_kwargs)``: the learner's, the truth's, SB3's).
     """
 
     env_id: str
@@ -52,6 +62,7 @@ class RunPlan:
     tasks: int | None
     gamma: float | None = None
     kind: str = "tabular"
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
 
 
 def plan_run(
@@ -63,9 +74,11 @@ def plan_run(
     eval_freq: int | None = None,
     tasks: int | None = None,
     gamma: float | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> RunPlan:
     """Everything :func:`~baselines.compare.compare` checks before it trains: the env id,
-    the learner and whether it can learn this env, every hyperparameter name and value (a
+    the env keyword arguments (the env is made once with them: :func:`make_env`), the
+    learner and whether it can learn this env, every hyperparameter name and value (a
     tabular learner's by the learner itself, an SB3 learner's by
     :func:`~baselines.values.check_sb3_values`), the budget, ``eval_freq``, ``tasks`` and
     ``gamma``. Raises ValueError naming the argument and its allowed values; sweeps call it
@@ -73,6 +86,7 @@ def plan_run(
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
     env_id = resolve_env_id(env_id)
+    env_kwargs = check_env_kwargs(env_kwargs)
     if gamma is not None:
         gamma = check_gamma(gamma)
     from baselines.config import load_hyperparams  # PyYAML: only when a run is planned
@@ -85,9 +99,14 @@ def plan_run(
         entry = {"n_timesteps": shipped["n_timesteps"]} if "n_timesteps" in shipped else {}
     else:
         entry = load_hyperparams(algo, env_id, hyperparams)
-    env = gym.make(env_id)
+    env = make_env(env_id, env_kwargs)
     try:
         kind = kind_of(env)
+        if kind == "bandit" and "q_star" in env_kwargs:
+            raise ValueError(
+                "env_kwargs: q_star is compare's own on a bandit (it draws each task's q* "
+                "from q_mean and q_std: set those)"
+            )
         _check_learnable(env, env_id, algo, kind)
         bandit = kind == "bandit"
         unknown = sorted(set(entry) - hyperparameter_names(algo))
@@ -126,7 +145,49 @@ def plan_run(
     eval_freq = check_int(
         "eval_freq", max(1, budget // 50) if eval_freq is None else eval_freq, low=1
     )
-    return RunPlan(env_id, algo, entry, budget, eval_freq, tasks, gamma, kind or "tabular")
+    return RunPlan(
+        env_id, algo, entry, budget, eval_freq, tasks, gamma, kind or "tabular", env_kwargs
+    )
+
+
+def check_env_kwargs(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """``env_kwargs`` as a new dict (None: ``{}``), or a ValueError if it is no mapping of
+    keyword names (identifiers) to values."""
+    if env_kwargs is None:
+        return {}
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(
+            f"env_kwargs must be a dict of the env's keyword arguments, got {env_kwargs!r}"
+        )
+    for key in env_kwargs:
+        if not isinstance(key, str) or not key.isidentifier():
+            raise ValueError(f"env_kwargs: keys must be keyword names, got {key!r}")
+    return dict(env_kwargs)
+
+
+def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> gym.Env:
+    """``gym.make(env_id, **env_kwargs)``, with what the env refuses (an argument it does
+    not take, a value it cannot use) as a ValueError starting with ``env_kwargs:``, then the
+    env's own message, and the arguments the env takes when it took none of these."""
+    env_kwargs = check_env_kwargs(env_kwargs)
+    try:
+        return gym.make(env_id, **env_kwargs)
+    except TypeError as exc:  # gymnasium: "...__init__() got an unexpected keyword argument"
+        takes = env_parameters(env_id)
+        hint = f"; {env_id} takes {', '.join(takes)}" if takes is not None else ""
+        raise ValueError(f"env_kwargs: {exc}{hint}") from None
+    except (ValueError, LookupError) as exc:  # a bad value (LookupError: FrozenLake's map_name)
+        raise ValueError(f"env_kwargs: {exc}") from None
+
+
+def env_parameters(env_id: str) -> list[str] | None:
+    """The keyword arguments of ``env_id``'s class (None if its entry point cannot be read)."""
+    try:
+        creator = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+        params = inspect.signature(creator).parameters.values()
+    except (TypeError, ValueError, ImportError, AttributeError, gym.error.Error):
+        return None
+    return [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
 
 
 def resolve_env_id(env_id: str) -> str:

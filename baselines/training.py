@@ -5,7 +5,7 @@ each judged exactly while it learns, each result built by one function (:func:`_
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,8 @@ __all__ = ["TrainingRun", "bandit_tasks", "train_bandit", "train_sb3", "train_ta
 @dataclass(frozen=True)
 class TrainingRun:
     """What one ``compare`` call asked for, after validation (:class:`~baselines.plan.RunPlan`
-    plus the seed and where the outputs go)."""
+    plus the seed and where the outputs go); ``env_kwargs``: what every env of the run is
+    made with."""
 
     env_id: str
     algo: str
@@ -45,6 +46,7 @@ class TrainingRun:
     progress_bar: bool
     verbose: int
     out: Path | None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
 
 
 def _train_one(
@@ -58,7 +60,8 @@ def _train_one(
     **env_kwargs: Any,
 ) -> tuple[Any, Any, Any]:
     """Train one agent with the truth callback (and, if ``online``, the callback that
-    records every step's reward; None otherwise)."""
+    records every step's reward; None otherwise); its envs are made with the run's
+    ``env_kwargs`` and then ``env_kwargs`` (a bandit task's ``q_star``)."""
     from baselines.sb3 import (
         GroundTruthCallback,
         OnlineCallback,
@@ -76,7 +79,7 @@ def _train_one(
         hyperparams=run.entry,
         log_dir=log_dir,
         verbose=run.verbose,
-        env_kwargs=env_kwargs or None,
+        env_kwargs={**run.env_kwargs, **env_kwargs} or None,
     )
     truth_cb = GroundTruthCallback(truth, eval_freq=run.eval_freq, value_scale=scale)
     online_cb = OnlineCallback(value_scale=scale) if online else None
@@ -121,6 +124,7 @@ def _result(
         judgement=judgement,
         gamma=truth.gamma,
         kind=truth.kind,
+        env_kwargs=dict(run.env_kwargs),
     )
 
 
@@ -167,7 +171,7 @@ def train_tabular(run: TrainingRun, truth: Truth) -> tuple[Comparison, Truth]:
         if bar is not None:
             bar.update(step - bar.n)
 
-    env = gym.make(run.env_id)
+    env = gym.make(run.env_id, **run.env_kwargs)
     try:
         agent = LEARNERS[run.algo](
             env,

@@ -7,8 +7,8 @@ commands (``compare``, ``bandit``, ``figure``, ``lq``, ``sweep``, ``report``) co
 group that pyproject.toml declares (:data:`COMMANDS_GROUP`). An entry point names a
 function ``register(subparsers)``, which adds its commands to ``rlbasics``'s subparsers.
 They may use the argument types and the error line here (:func:`error_line`,
-:func:`number_type`, :func:`count_type`, :data:`seed_type`, :data:`gamma_type`), so that
-every command refuses bad input in the same words.
+:func:`number_type`, :func:`count_type`, :data:`seed_type`, :data:`gamma_type`,
+:func:`parse_kwarg`), so that every command refuses bad input in the same words.
 
 If an entry point cannot be loaded (a broken install), ``envs`` and ``solve`` still work.
 The failure is printed, on one line, only when a command it would have added is asked for.
@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import argparse
 import ast
+import inspect
 import json
 import sys
+import textwrap
 import time
 from collections.abc import Callable, Sequence
 from importlib.metadata import entry_points
@@ -43,6 +45,7 @@ __all__ = [
     "gamma_type",
     "main",
     "number_type",
+    "parse_kwarg",
     "seed_type",
 ]
 
@@ -95,7 +98,10 @@ seed_type = number_type(check_seed, "seed")
 gamma_type = number_type(lambda name, value: check_gamma(value, name), "gamma", float)
 
 
-def _parse_kwarg(text: str) -> tuple[str, Any]:
+def parse_kwarg(text: str) -> tuple[str, Any]:
+    """An argparse ``type`` for ``-k KEY=VALUE`` (an env keyword argument): VALUE read as
+    a Python literal (``-k step_reward=-2``, ``-k 'desc=["S..+", "...-"]'``), a bare word
+    kept as a string (``-k opponent=random``)."""
     key, sep, value = text.partition("=")
     if not sep or not key.isidentifier():
         raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
@@ -144,18 +150,58 @@ def _make(env_id: str, kwargs: dict[str, Any], gamma: float | None = None) -> Ta
     return env
 
 
+def _plain(value: Any) -> Any:
+    """A keyword argument's default as ``-k`` and JSON write it: a tuple (a ``desc``) as a
+    list."""
+    return [_plain(v) for v in value] if isinstance(value, list | tuple) else value
+
+
+def _env_row(env_id: str) -> dict[str, Any]:
+    """What ``rlbasics envs`` says of ``env_id``: its source, γ, its size (tabular: states
+    and actions; a bandit: arms; else ``continuous``) and its keyword arguments with their
+    defaults (its class's ``__init__``)."""
+    cls = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+    params = inspect.signature(cls).parameters.values()
+    kwargs = {
+        p.name: _plain(p.default)
+        for p in params
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.default is not p.empty
+    }
+    env = gym.make(env_id).unwrapped
+    try:
+        model = getattr(env, "model", None)
+        row: dict[str, Any] = {"id": env_id, "source": getattr(cls, "source", "")}
+        row["gamma"] = getattr(env, "gamma", None)
+        if isinstance(model, TabularModel):
+            row.update(states=model.n_states, actions=model.n_actions)
+        elif isinstance(env.action_space, gym.spaces.Discrete):  # the bandit: one state
+            row.update(arms=int(env.action_space.n))
+        else:
+            row.update(continuous=True)
+        row["kwargs"] = kwargs
+    finally:
+        env.close()
+    return row
+
+
+def _size(row: dict[str, Any]) -> str:
+    if "states" in row:
+        return f"{row['states']} states × {row['actions']} actions"
+    return f"{row['arms']} arms" if "arms" in row else "continuous states and actions"
+
+
 def cmd_envs(args: argparse.Namespace) -> int:
-    rows = []
-    for env_id in rl_envs.ENV_IDS:
-        spec = gym.spec(env_id)
-        cls = gym.envs.registration.load_env_creator(spec.entry_point)
-        rows.append((env_id, getattr(cls, "source", "")))
+    rows = [_env_row(env_id) for env_id in rl_envs.ENV_IDS]
     if args.json:
-        print(json.dumps([{"id": i, "source": s} for i, s in rows], indent=2))
-    else:
-        width = max(len(i) for i, _ in rows)
-        for env_id, source in rows:
-            print(f"{env_id:<{width}}  {source}")
+        print(json.dumps(rows, indent=2))
+        return 0
+    width = max(len(r["id"]) for r in rows)
+    for row in rows:
+        print(f"{row['id']:<{width}}  {row['source']}")
+        print(f"    γ = {row['gamma']}, {_size(row)}")
+        kwargs = ", ".join(f"{k}={v!r}" for k, v in row["kwargs"].items())
+        print(textwrap.fill(f"kwargs: {kwargs}", width=100, initial_indent="    ",
+                            subsequent_indent="            "))  # fmt: skip
     return 0
 
 
@@ -214,7 +260,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _add_envs(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("envs", help="list every registered RLBasics env with its source")
+    p = sub.add_parser(
+        "envs",
+        help="list every registered RLBasics env: its source, γ, size and keyword arguments",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=cmd_envs)
 
@@ -238,7 +287,7 @@ def _add_solve(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "-k",
         "--kwarg",
-        type=_parse_kwarg,
+        type=parse_kwarg,
         action="append",
         default=[],
         metavar="KEY=VALUE",

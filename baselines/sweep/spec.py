@@ -37,7 +37,9 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 #: Keys of a ``[[grid]]`` table (and defaults at the top level).
-GRID_KEYS = ("envs", "algos", "seeds", "timesteps", "eval_freq", "tasks", "hyperparams")
+GRID_KEYS = (
+    "envs", "algos", "seeds", "timesteps", "eval_freq", "tasks", "hyperparams", "env_kwargs"
+)  # fmt: skip
 #: Keys only the top level has.
 TOP_KEYS = ("name", "grid")
 #: The most runs one sweep file may name (counted before any list of runs is built); the
@@ -56,7 +58,9 @@ class RunConfig:
     """One ``compare`` call of a sweep. ``hyperparams`` are overrides of the shipped entry;
     None budgets and frequencies mean compare's defaults. ``plan`` is what those resolve to
     (:func:`resolve`: the whole entry, budget, eval_freq, tasks); it is part of the run's id,
-    so a changed shipped hyperparameter file or default makes new runs, not stale skips."""
+    so a changed shipped hyperparameter file or default makes new runs, not stale skips.
+    ``env_kwargs``: what the env is made with (``gym.make(env_id, **env_kwargs)``); in the
+    config and the id only when there are some, so a run of a shipped env keeps its id."""
 
     env_id: str
     algo: str
@@ -66,10 +70,13 @@ class RunConfig:
     tasks: int | None = None
     hyperparams: Mapping[str, Any] = field(default_factory=dict)
     plan: Mapping[str, Any] = field(default_factory=dict)
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
+        made = {"env_kwargs": dict(sorted(self.env_kwargs.items()))} if self.env_kwargs else {}
         return {
             "env_id": self.env_id,
+            **made,
             "algo": self.algo,
             "seed": self.seed,
             "timesteps": self.timesteps,
@@ -95,8 +102,10 @@ class RunConfig:
     @property
     def variant(self) -> str:
         """What sets this run apart from its env, algo and seed (``default`` if nothing):
-        the report's runs of one env, algo and variant differ only in the seed."""
-        parts = [
+        the report's runs of one env, algo and variant differ only in the seed; the env's
+        keyword arguments as ``env.KEY=VALUE``."""
+        parts = [f"env.{k}={_canonical(v)}" for k, v in sorted(self.env_kwargs.items())]
+        parts += [
             f"{k}={v}"
             for k, v in (("timesteps", self.timesteps), ("eval_freq", self.eval_freq),
                          ("tasks", self.tasks))
@@ -130,6 +139,7 @@ def resolve(cfg: RunConfig) -> dict[str, Any]:
         hyperparams=dict(cfg.hyperparams),
         eval_freq=cfg.eval_freq,
         tasks=cfg.tasks,
+        env_kwargs=dict(cfg.env_kwargs),
     )
     entry = json.loads(json.dumps(plan.entry, default=str))  # YAML's odd types as text
     return {"entry": entry, "budget": plan.budget, "eval_freq": plan.eval_freq,
@@ -293,6 +303,8 @@ class _Grid:
     eval_freq: int | None
     tasks: int | None
     overrides: _Overrides
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    env_kwargs_at: dict[str, int | None] = field(default_factory=dict)  # per key: where set
 
     def params(self, algo: str) -> tuple[dict[str, Any], dict[str, int | None]]:
         """``algo``'s overrides and where each is set."""
@@ -312,7 +324,7 @@ class _Grid:
 
 def _read_grid(scope: _Scope) -> _Grid:
     """A grid's settings, each checked, in the order a refusal cites the first bad one:
-    envs, algos, seeds, timesteps, eval_freq, tasks, hyperparams."""
+    envs, algos, seeds, timesteps, eval_freq, tasks, hyperparams, env_kwargs."""
     from baselines.algos import ALGOS
 
     envs, envs_at = _names(scope, "envs", rl_envs.ENV_IDS, "env")
@@ -333,8 +345,9 @@ def _read_grid(scope: _Scope) -> _Grid:
                 f"hyperparams for {algo}, which this grid does not run (algos: "
                 f"{', '.join(algos)})",
             )  # fmt: skip
+    env_kwargs, env_kwargs_at = _env_kwargs(scope)
     return _Grid(scope, envs, envs_at, algos, algos_at, seeds, seeds_at, budgets, eval_freq,
-                 tasks, overrides)  # fmt: skip
+                 tasks, overrides, env_kwargs, env_kwargs_at)  # fmt: skip
 
 
 def _names(
@@ -435,6 +448,38 @@ def _hyperparams(scope: _Scope, algos: Sequence[str]) -> _Overrides:
     return out
 
 
+def _env_kwargs(scope: _Scope) -> tuple[dict[str, Any], dict[str, int | None]]:
+    """The grid's env keyword arguments (its ``env_kwargs`` table's keys over the top
+    level's), each a keyword name with a JSON value (not swept: a list is one value, such as
+    a ``desc``), and per key where it is set. ``plan_run`` then makes each env with them."""
+    out: dict[str, Any] = {}
+    where_set: dict[str, int | None] = {}
+    tables = ((scope.defaults.get("env_kwargs"), None),
+              (scope.group.get("env_kwargs"), scope.where))  # fmt: skip
+    for table, at in tables:
+        if table is None:
+            continue
+        if not isinstance(table, dict):
+            scope.fail(
+                at, ("env_kwargs",),
+                f"env_kwargs must be a table of the env's keyword arguments, got {table!r}",
+            )  # fmt: skip
+        for key, value in table.items():
+            if not key.isidentifier():
+                scope.fail(at, ("env_kwargs", key),
+                           f"env_kwargs: {key!r} is no keyword argument name")  # fmt: skip
+            try:
+                _canonical(value)
+            except (TypeError, ValueError):  # TOML dates and times: no env takes them
+                scope.fail(
+                    at, ("env_kwargs", key),
+                    f"env_kwargs.{key} must be a number, string, boolean, list or table, got "
+                    f"{value!r}",
+                )  # fmt: skip
+            out[key], where_set[key] = value, at
+    return out, where_set
+
+
 def _check_size(grid: _Grid, named: int) -> None:
     """Refuse the file if its grids so far name more than :func:`max_runs` runs (``named``),
     at the line of this grid's longest list (seeds, envs, budgets, algos or one
@@ -473,7 +518,8 @@ def _expand(grid: _Grid) -> Iterator[RunConfig]:
         _check_hyperparams(grid.scope, algo, params, where_set)
         combos = _combinations(params)
         for env_id, budget, combo in itertools.product(grid.envs, grid.budgets, combos):
-            cfg = RunConfig(env_id, algo, 0, budget, grid.eval_freq, grid.tasks, dict(combo))
+            cfg = RunConfig(env_id, algo, 0, budget, grid.eval_freq, grid.tasks, dict(combo),
+                            env_kwargs=dict(grid.env_kwargs))  # fmt: skip
             plan = _plan(grid, cfg, where_set)
             for seed in grid.seeds:
                 yield dataclasses.replace(cfg, seed=seed, plan=plan)
@@ -506,6 +552,18 @@ def _check_hyperparams(
             )  # fmt: skip
 
 
+def _fail_env_kwarg(grid: _Grid, error: str, message: str) -> NoReturn:
+    """Refuse the file at the env keyword argument ``error`` (plan_run's ``env_kwargs: ...``)
+    names: the one it starts with (``desc has ...``) or quotes (``unexpected keyword argument
+    'foo'``), else the first one set."""
+    inner = error.split(":", 1)[1].strip() if ":" in error else error
+    first = re.split(r"\W", inner, maxsplit=1)[0]
+    quoted = re.search(r"keyword argument '(\w+)'", inner)
+    named = [first] + ([quoted.group(1)] if quoted else [])
+    key = next((k for k in named if k in grid.env_kwargs), next(iter(grid.env_kwargs)))
+    grid.scope.fail(grid.env_kwargs_at[key], ("env_kwargs", key), message)
+
+
 def _combinations(params: dict[str, Any]) -> Iterator[tuple[tuple[str, Any], ...]]:
     """Every combination of the overrides' values (a list: one per item; ``[[64, 64]]``: one
     list), as ``(key, value)`` pairs in key order."""
@@ -521,13 +579,16 @@ def _plan(grid: _Grid, cfg: RunConfig, where_set: dict[str, int | None]) -> dict
     file refused at the line of what ``plan_run``'s message starts with (the argument): a
     budget, eval_freq or tasks the file sets, one of the run's hyperparameters; else the
     algo's hyperparams table (about a setting's partner the file left out); else the algo
-    in ``algos``."""
+    in ``algos``. What the env refuses (``env_kwargs: ...``) is refused at the line of the
+    keyword argument its message names, else of the env_kwargs table."""
     try:
         return resolve(cfg)
     except (ValueError, TypeError) as exc:
         scope, params = grid.scope, cfg.hyperparams
         message = f"{cfg.env_id} with {cfg.algo}: {exc}"
         key = str(exc).split(" ", 1)[0]
+        if key.rstrip(":") == "env_kwargs" and grid.env_kwargs:
+            _fail_env_kwarg(grid, str(exc), message)
         if key in ("timesteps", "eval_freq", "tasks") and scope.get(key)[0] is not None:
             scope.fail(scope.get(key)[1], (key,), message)
         if key in params:

@@ -43,6 +43,7 @@ def run_one(config: dict[str, Any]) -> dict[str, Any]:
             hyperparams=dict(cfg.hyperparams),
             eval_freq=cfg.eval_freq,
             tasks=cfg.tasks,
+            env_kwargs=dict(cfg.env_kwargs),
         )
     except Exception as exc:  # recorded in the store; the sweep goes on
         row.update(_failed(cfg, f"{type(exc).__name__}: {exc}", traceback.format_exc()))

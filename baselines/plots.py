@@ -171,49 +171,98 @@ def _panels(truth: TabularTruth, panels: list, path: Path, cbar_label: str) -> N
     _save_figure(fig, path, layout=False)
 
 
+def _outside_legend(ax, **kwargs) -> None:
+    """The axes' legend to the right of it, where it covers no curve."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              **kwargs)  # fmt: skip
+
+
+def _series(result: Comparison, key: str) -> tuple[list[int], list[float]] | None:
+    """``(steps, values)`` of a curve metric, or None when no row has a number for it."""
+    rows = [r for r in result.curve if r.get(key) is not None]
+    if not rows:
+        return None
+    return [r["timesteps"] for r in rows], [float(r[key]) for r in rows]
+
+
+def _error_labels(result: Comparison) -> dict[str, str]:
+    """What each value-error key of the curve measures: against V* for a Q learner (max_a Q̂
+    estimates V*), against the exact V^π of its own policy for an actor-critic."""
+    row = result.curve[0]
+    target = "V^π" if "normalized_score_stochastic" in row and "q_error_max" not in row else "V*"
+    return {
+        "value_error_max": f"max |V̂ − {target}|, all states",
+        "value_error_mean": f"mean |V̂ − {target}|, all states",
+        "value_error_on_policy_max": f"max |V̂ − {target}| on its own path",
+        "control_error_max": "max |u(x) − u*(x)|",
+    }
+
+
 def curve_figure(result: Comparison, path: Path) -> None:
-    """Exact normalised score and value error against training steps, optimum as a line."""
-    steps = [row["timesteps"] for row in result.curve]
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(6, 5), sharex=True)
-    if "normalized_score" not in result.curve[0]:  # a prediction learner: no policy to score
+    """Against training steps, each on its own axes: the exact normalised score (optimum and
+    uniform random as lines), the policy agreement (over all states and over the states the
+    greedy policy reaches: the on-policy numbers, which for tic-tac-toe are the ones that
+    matter), and the value errors ``|V̂ − V*|`` (or ``|V̂ − V^π|``, ``|u − u*|``)."""
+    first = result.curve[0]
+    if "normalized_score" not in first:  # a prediction learner: no policy to score
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 5), sharex=True)
+        steps = [row["timesteps"] for row in result.curve]
         top.semilogy(steps, [max(r["value_error_relative"], 1e-12) for r in result.curve])
         top.axhline(0.01, color="k", lw=0.8, ls="--", label="1% of max |v_π|")
         top.set_ylabel("max |V̂ − v_π| / max |v_π|")
-        top.legend(fontsize=8)
+        _outside_legend(top)
+        panels = [top]
+        for key, label in (("value_error_max", "max |V̂ − v_π|"),
+                           ("value_error_mean", "mean |V̂ − v_π|")):  # fmt: skip
+            if (series := _series(result, key)) is not None:
+                bottom.semilogy(series[0], np.maximum(series[1], 1e-12), label=label)
+        bottom.set_ylabel("|V̂ − v_π|")
+        _outside_legend(bottom)
+        panels.append(bottom)
     else:
-        _score_panel(top, steps, result)
-    top.set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
-    errors = ("value_error_max", "value_error_mean", "control_error_max")
-    for key in (k for k in errors if k in result.curve[0]):
-        values = [max(row[key], 1e-12) for row in result.curve]
-        bottom.semilogy(steps, values, label=key.replace("_", " "))
-    bottom.set_xlabel("environment steps")
-    bottom.set_ylabel("|V̂ − V|" if "value_error_max" in result.curve[0] else "|u − u*|")
-    bottom.legend(fontsize=8)
+        has_agreement = _series(result, "policy_agreement") is not None
+        labels = _error_labels(result)
+        errors = [k for k in labels if _series(result, k) is not None]
+        rows = 1 + has_agreement + bool(errors)
+        fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.4 * rows + 0.4), sharex=True)
+        panels = list(np.atleast_1d(axes))
+        _score_panel(panels[0], result)
+        if has_agreement:
+            _agreement_panel(panels[1], result)
+        if errors:
+            ax = panels[-1]
+            for key in errors:
+                x, y = _series(result, key)
+                ax.semilogy(x, np.maximum(y, 1e-12), label=labels[key],
+                            ls="-" if "on_policy" in key else "--")  # fmt: skip
+            ax.set_ylabel("|u − u*|" if errors == ["control_error_max"] else "value error")
+            _outside_legend(ax)
+    panels[0].set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
+    panels[-1].set_xlabel("environment steps")
     _save_figure(fig, path)
 
 
-def _score_panel(top, steps: list[int], result: Comparison) -> None:
-    top.plot(steps, [row["normalized_score"] for row in result.curve], label="greedy policy")
-    if "normalized_score_stochastic" in result.curve[0]:
-        top.plot(
-            steps,
-            [row["normalized_score_stochastic"] for row in result.curve],
-            label="stochastic policy",
-        )
-    if "policy_agreement" in result.curve[0]:
-        top.plot(
-            steps,
-            [row["policy_agreement"] for row in result.curve],
-            lw=0.8,
-            alpha=0.7,
-            label="policy agreement",
-        )
+def _score_panel(top, result: Comparison) -> None:
+    for key, label in (("normalized_score", "greedy policy"),
+                       ("normalized_score_stochastic", "stochastic policy")):  # fmt: skip
+        if (series := _series(result, key)) is not None:
+            top.plot(*series, label=label)
     top.axhline(1.0, color="k", lw=0.8, ls="--", label="optimum (exact)")
     top.axhline(0.0, color="grey", lw=0.8, ls=":", label="uniform random")
-    top.set_ylabel("normalised score")
-    top.set_ylim(bottom=max(-1.0, min(0.0, top.get_ylim()[0])))
-    top.legend(fontsize=8)
+    lq = "control_error_max" in result.curve[0]  # the LQ system: the score is J*/J
+    top.set_ylabel("J*/J (exact)" if lq else "normalised score\n(exact)")
+    top.set_ylim(bottom=max(-1.0, min(0.0, top.get_ylim()[0])), top=1.05)
+    _outside_legend(top)
+
+
+def _agreement_panel(ax, result: Comparison) -> None:
+    ax.plot(*_series(result, "policy_agreement"), ls="--", label="all states")
+    if (series := _series(result, "policy_agreement_on_policy")) is not None:
+        ax.plot(*series, label="on its own path\n(states the greedy policy reaches)")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_ylim(-0.02, 1.05)
+    ax.set_ylabel("policy agreement\n(fraction of states)")
+    _outside_legend(ax)
 
 
 _PANEL_LABELS = {
@@ -223,10 +272,17 @@ _PANEL_LABELS = {
 }
 
 
+def _power_of_two(value: float) -> str:
+    """A power of 2 as the book writes it on Figure 2.6's axis: 1/128 … 1/2, 1, 2, 4."""
+    if value >= 1:
+        return f"{value:g}"
+    return f"1/{1 / value:g}"
+
+
 def bandit_figure(data: FigureData, path: Path) -> None:
     """Sutton & Barto's Figures 2.2–2.6 with the exact best average reward as a line."""
     spec = data.spec
-    fig, axes = plt.subplots(len(spec.panels), 1, figsize=(7, 3.2 * len(spec.panels)))
+    fig, axes = plt.subplots(len(spec.panels), 1, figsize=(9, 3.4 * len(spec.panels)))
     axes = np.atleast_1d(axes)
     best = data.best_average_reward
     for ax, panel in zip(axes, spec.panels, strict=True):
@@ -236,7 +292,10 @@ def bandit_figure(data: FigureData, path: Path) -> None:
                 y, se = zip(*(r.overall_average_reward for _, r in points), strict=True)
                 ax.errorbar(x, y, yerr=se, marker="o", ms=3, capsize=2, label=family)
             ax.set_xscale("log", base=2)
-            ax.set_xlabel("ε   α   c   Q₁")
+            values = sorted({v for points in data.sweeps.values() for v, _ in points})
+            ax.set_xticks(values, [_power_of_two(v) for v in values])
+            ax.minorticks_off()
+            ax.set_xlabel("the family's parameter: ε, α, c or Q₁ (log scale)")
         else:
             for label, r in data.results.items():
                 steps = np.arange(1, r.average_reward.size + 1)
@@ -250,7 +309,7 @@ def bandit_figure(data: FigureData, path: Path) -> None:
         else:
             ax.axhline(best, color="k", lw=0.8, ls="--", label=f"E[max q*] = {best:.4f} (exact)")
         ax.set_ylabel(_PANEL_LABELS[panel])
-        ax.legend(fontsize=7)
+        _outside_legend(ax)
     axes[0].set_title(f"Sutton & Barto Figure {spec.number}: {spec.title}", fontsize=9)
     _save_figure(fig, path)
 
@@ -282,40 +341,51 @@ def bandit_online_figure(result: Comparison, path: Path) -> None:
 
 
 def lq_figure(runs: dict[str, LQRun], optimum: LQSolution, path: Path) -> None:
-    """Exact cost −J(θ_k) of every iterate against the optimum (a line), and the learned
-    control laws u(x) = θ1 x + θ2 against the optimal u*(x) of ``optimum`` (the Riccati
-    solution over the runs' horizon, :func:`rl_envs.solvers.lq_solve`)."""
+    """Per variant, in one colour on both panels: the exact J*/J(θ_k) of every iterate
+    (1: the optimum; 0: a diverged run, J = −∞, marked where it diverged), and the gap
+    u(x) − u*(x) of its last control law u(x) = θ1 x + θ2 to the optimal u*(x) of
+    ``optimum`` at step 0 (the Riccati solution over the runs' horizon,
+    :func:`rl_envs.solvers.lq_solve`); the laws themselves lie on top of each other."""
     horizon = optimum.horizon
     first = next(iter(runs.values()))
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 7))
-    for label, run in runs.items():
-        k = np.arange(run.J.size)
-        cost = np.where(np.isfinite(run.J), -run.J, np.nan)
-        (line,) = top.semilogy(k, cost, lw=1.0, label=label)
-        if run.diverged_at is not None or not np.isfinite(run.J[-1]):
-            top.plot(k[np.isfinite(cost)][-1:], cost[np.isfinite(cost)][-1:], "x",
-                     color=line.get_color(), ms=8)  # fmt: skip
-            top.annotate(f"diverged at update {run.diverged_at or run.J.size - 1}",
-                         (k[np.isfinite(cost)][-1], cost[np.isfinite(cost)][-1]),
-                         fontsize=7, color=line.get_color())  # fmt: skip
-    top.axhline(-first.J_star, color="k", lw=0.8, ls="--",
-                label=f"optimum −J* = {-first.J_star:.3f} (Riccati)")  # fmt: skip
-    top.axhline(-first.J_star * 1.01, color="grey", lw=0.6, ls=":", label="within 1%")
-    top.set_xlabel("update")
-    top.set_ylabel("exact expected cost −J(θ)")
-    top.legend(fontsize=7)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7))
     x = np.linspace(-6, 6, 121)
-    bottom.plot(
-        x, optimum.action(x, 0), color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)"
-    )
-    for label, run in runs.items():
+    u_star = optimum.action(x, 0)
+    diverged = []
+    for i, (label, run) in enumerate(runs.items()):
+        color = colors[i % len(colors)]
+        k = np.arange(run.J.size)
+        ratio = np.where(np.isfinite(run.J), run.J_star / np.where(run.J < 0, run.J, -np.inf), 0.0)
         theta = run.thetas[-1]
-        if np.isfinite(run.J[-1]) and abs(theta).max() < 1e3:
-            bottom.plot(x, theta[0] * x + theta[1], lw=1, label=f"{label}: θ = ({theta[0]:.3f}, "
-                        f"{theta[1]:.3f})")  # fmt: skip
+        finite = np.isfinite(run.J[-1]) and np.isfinite(theta).all()
+        gone = run.diverged_at if run.diverged_at is not None else (None if finite else k[-1])
+        note = f"  (diverged at update {gone})" if gone is not None else ""
+        if gone is None:
+            top.plot(k, ratio, lw=1.2, color=color, label=label)
+        else:  # drawn wider the earlier it comes, so that runs diverged alike all show
+            width = max(5.0 - 1.6 * len(diverged), 1.0)
+            top.plot(k, ratio, lw=width, ls="--", alpha=0.8, color=color, label=label + note)
+            top.plot([gone], [0.0], "X", color=color, ms=9, gid=f"diverged:{label}")
+            diverged.append((label, gone, color))
+        if finite:
+            bottom.plot(x, theta[0] * x + theta[1] - u_star, lw=1.2, color=color,
+                        label=f"{label}: θ = ({theta[0]:.3f}, {theta[1]:.3f})")  # fmt: skip
+    top.axhline(1.0, color="k", lw=0.8, ls="--", label=f"optimum J* = {first.J_star:.3f} (Riccati)")
+    top.axhline(0.99, color="grey", lw=0.6, ls=":", label="within 1% (J*/J = 0.99)")
+    top.set_ylim(-0.05, 1.08)
+    top.set_xlabel("update")
+    top.set_ylabel("J*/J(θ) (exact; 0: diverged)")
+    _outside_legend(top)
+    bottom.axhline(0.0, color="k", lw=0.8, ls="--", label="u*(x), step 0 (Riccati): gap 0")
+    for i, (label, gone, color) in enumerate(diverged):
+        top.text(0.35, 0.35 - 0.08 * i, f"{label}: diverged at update {gone} (J = −∞)",
+                 transform=top.transAxes, color=color, fontsize=8, va="top")  # fmt: skip
+        bottom.text(0.02, 0.95 - 0.08 * i, f"{label}: diverged at update {gone}, no law",
+                    transform=bottom.transAxes, color=color, fontsize=8, va="top")  # fmt: skip
     bottom.set_xlabel("x")
-    bottom.set_ylabel("u(x)")
-    bottom.legend(fontsize=7)
+    bottom.set_ylabel("u(x) − u*(x)")
+    _outside_legend(bottom)
     top.set_title(f"{first.method} on deck 001's LQ system, T = {horizon}", fontsize=9)
     _save_figure(fig, path)
 

@@ -93,3 +93,76 @@ def test_tied_arrows_are_separate_cells():
     cliff = gym.make("RLBasics/CliffRoom-v0").unwrapped
     text = symbol_grid(policy_symbols(cliff, truth_for(cliff).solution.optimal_actions))
     assert text.splitlines()[0] == " #  →  →  ↓"
+
+
+def test_curve_has_score_agreement_and_labelled_errors_on_their_own_axes(tmp_path, figures):
+    result = compare("RLBasics/TicTacToe-v0", algo="q-learning", timesteps=2000, seed=0)
+    plots.curve_figure(result, tmp_path / "curve.png")
+    score, agreement, errors = figures[-1].axes
+    assert score.get_ylabel() == "normalised score\n(exact)"
+    assert agreement.get_ylabel().startswith("policy agreement")
+    assert [t.get_text() for t in agreement.get_legend().get_texts()] == [
+        "all states",
+        "on its own path\n(states the greedy policy reaches)",
+    ]
+    labels = [t.get_text() for t in errors.get_legend().get_texts()]
+    assert labels == [
+        "max |V̂ − V*|, all states",
+        "mean |V̂ − V*|, all states",
+        "max |V̂ − V*| on its own path",
+    ]
+    _assert_legends_outside(figures[-1])
+
+
+def _assert_legends_outside(fig) -> None:
+    """Every legend lies right of its axes (covers no curve)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        if legend is not None:
+            assert legend.get_window_extent(renderer).x0 >= ax.get_window_extent(renderer).x1
+
+
+def test_bandit_legends_sit_outside_and_figure_2_6_ticks_are_fractions(tmp_path, figures):
+    from baselines.bandits import reproduce_figure
+
+    plots.bandit_figure(reproduce_figure("2.5", runs=5, steps=20), tmp_path / "2.5.png")
+    _assert_legends_outside(figures[-1])
+    plots.bandit_figure(reproduce_figure("2.6", runs=3, steps=10), tmp_path / "2.6.png")
+    (ax,) = figures[-1].axes
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    assert labels == ["1/128", "1/64", "1/32", "1/16", "1/8", "1/4", "1/2", "1", "2", "4"]
+    assert list(ax.get_xticks()) == [2.0**e for e in range(-7, 3)]
+    _assert_legends_outside(figures[-1])
+
+
+def test_lq_plots_the_gap_to_u_star_one_colour_per_variant_and_marks_divergence(tmp_path, figures):
+    from baselines.lq import run_variants
+    from rl_envs.envs import LQSystem
+    from rl_envs.solvers import lq_solve
+
+    runs = run_variants("reinforce", iterations=20)
+    assert [r.diverged_at for r in runs.values()] == [1, 1, None]  # two diverge, one learns
+    optimum = lq_solve(LQSystem(), horizon=50)
+    plots.lq_figure(runs, optimum, tmp_path / "lq.png")
+    top, bottom = figures[-1].axes
+    assert top.get_ylabel().startswith("J*/J") and bottom.get_ylabel() == "u(x) − u*(x)"
+    marks = {line.get_gid() for line in top.lines} - {None}
+    assert marks == {"diverged:deck: plain", "diverged:reward-to-go + baseline"}
+    colour = {}  # a variant's colour in the top panel is its colour in the bottom one
+    for line in top.lines:
+        colour.setdefault(line.get_label().split("  (")[0], line.get_color())
+    learned = [line for line in bottom.lines if line.get_label().startswith("reward-to-go +")]
+    assert len(learned) == 1
+    name = learned[0].get_label().split(": θ")[0]
+    assert learned[0].get_color() == colour[name]
+    assert len(set(colour[label] for label in runs)) == 3
+    # the gap u(x) − u*(x), not the law u(x) = θ1 x + θ2
+    x = learned[0].get_xdata()
+    theta = runs[name].thetas[-1]
+    np.testing.assert_allclose(
+        learned[0].get_ydata(), theta[0] * x + theta[1] - optimum.action(x, 0), rtol=0, atol=1e-12
+    )
+    assert np.ptp(theta[0] * x + theta[1]) > 1.0  # the law itself would differ
+    _assert_legends_outside(figures[-1])

@@ -107,6 +107,11 @@ def plan_run(
                 "env_kwargs: q_star is compare's own on a bandit (it draws each task's q* "
                 "from q_mean and q_std: set those)"
             )
+        if kind == "bandit" and env.unwrapped.walk_std != 0:
+            raise ValueError(
+                f"env_kwargs: walk_std must be 0 for compare, got {env.unwrapped.walk_std!r} "
+                "(a walking bandit's q* moves: no one fixed truth to judge against)"
+            )
         _check_learnable(env, env_id, algo, kind)
         bandit = kind == "bandit"
         unknown = sorted(set(entry) - hyperparameter_names(algo))

@@ -273,7 +273,10 @@ def train_bandit(
         ("epsilon_greedy", "epsilon-greedy", {"epsilon": 0.1}),
         ("ucb", "ucb", {"c": 2.0}),
     ):
-        r = run_testbed(method, runs=tasks, steps=pulls, seed=run.seed, q_star=q_star, **params)
+        r = run_testbed(
+            method, runs=tasks, steps=pulls, seed=run.seed, q_star=q_star, k=env.k,
+            reward_std=env.reward_std, **params,
+        )  # fmt: skip
         metrics[f"average_reward_{name}"] = float(r.average_reward.mean())
         metrics[f"optimal_action_{name}"] = float(r.optimal_action.mean())
         arrays[f"{name}_reward"] = r.average_reward

@@ -200,3 +200,34 @@ def test_envs_shows_gamma_states_actions_and_kwargs(capsys):
     assert (grid["gamma"], grid["states"], grid["actions"]) == (0.9, 25, 4)
     assert grid["kwargs"]["a_reward"] == 10.0 and grid["kwargs"]["desc"][0] == ".A.B."
     assert rows["RLBasics/KArmedBandit-v0"]["arms"] == 10
+
+
+@pytest.mark.slow
+def test_sb3_trains_and_is_judged_on_the_map_it_was_given():
+    # 12 cells and no wall: were SB3's env the shipped 11-state room, its one-hot
+    # observations could not hold state 11, which the truth asks it about
+    desc = {"desc": ["S..+", "....", "...-"]}
+    result = compare(ROOM, algo="dqn", timesteps=200, env_kwargs=desc,
+                     hyperparams={"learning_starts": 100})  # fmt: skip
+    assert result.metrics["return_optimal"] == pytest.approx(_optimal_return(ROOM, desc))
+    assert result.to_dict()["env_kwargs"] == desc
+
+
+@pytest.mark.slow
+def test_a_bandit_of_three_arms_is_judged_with_three_arms():
+    result = compare(
+        "RLBasics/KArmedBandit-v0",
+        algo="ppo",
+        timesteps=64,
+        tasks=2,
+        env_kwargs={"k": 3},
+        hyperparams={"n_steps": 32, "batch_size": 32},
+    )
+    arrays = result.judgement.arrays
+    assert arrays["q_star"].shape == (2, 3)  # tasks x arms, the ε-greedy baseline's too
+    assert result.to_dict()["env_kwargs"] == {"k": 3}
+
+
+def test_a_walking_bandit_has_no_one_truth():
+    with pytest.raises(ValueError, match=r"^env_kwargs: walk_std must be 0 for compare"):
+        plan_run("RLBasics/KArmedBandit-v0", algo="ppo", env_kwargs={"walk_std": 0.01})

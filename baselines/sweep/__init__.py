@@ -20,9 +20,23 @@ overrides; a list of budgets or of values of one hyperparameter is swept too::
     alpha = [0.1, 0.5]                  # a list: one run per value ([[64, 64]]: one list)
 
 Keys at the top level (other than ``name`` and ``grid``) are defaults for every ``[[grid]]``;
-a file without ``[[grid]]`` is one product of its top-level keys. Every env, algo and
-hyperparameter name, and every (env, algo) pair, is checked (:func:`~baselines.compare.
-plan_run`) before any run starts; an error names the file's line and the valid values.
+a file without ``[[grid]]`` is one product of its top-level keys. An ``env_kwargs`` table
+makes every env of its grid (or of the file, at the top level) with those keyword
+arguments, e.g. one's own map::
+
+    [[grid]]
+    envs = ["RLBasics/RobotRoom-v0"]
+    algos = ["q-learning"]
+
+    [grid.env_kwargs]                   # gym.make(env, **env_kwargs)
+    desc = ["S..+", ".#..", "...-"]     # not swept: a list is one value
+    step_reward = -0.5
+
+A grid's ``env_kwargs`` keys replace the top level's one by one. They are in a run's config,
+id and variant (``env.desc=[...]``) only when there are some, so the runs of the shipped
+envs keep their ids. Every env, algo, hyperparameter name and env keyword argument, and
+every (env, algo) pair, is checked (:func:`~baselines.compare.plan_run`) before any run
+starts; an error names the file's line and the valid values.
 
 The store, one directory per sweep::
 

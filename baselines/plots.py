@@ -427,59 +427,127 @@ def _label(algo: str, variant: str) -> str:
     return algo if variant == "default" else f"{algo} ({variant})"
 
 
+#: Sweep figures are read on a slide: larger type than matplotlib's default.
+_SLIDE = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 10,
+          "xtick.labelsize": 10, "ytick.labelsize": 10, "lines.linewidth": 2.0}  # fmt: skip
+
+
+def _group_colours(groups: list[tuple[str, str]]) -> dict[tuple[str, str], str]:
+    """One colour per ``(algo, variant)``, in the order given (the summary's), the same in
+    every panel and in both of a report's figures."""
+    cycle = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = [*cycle, *plt.get_cmap("tab20").colors[1::2]]
+    return {g: colours[i % len(colours)] for i, g in enumerate(dict.fromkeys(groups))}
+
+
+def _group_width(colours: dict[tuple[str, str], str], group: tuple[str, str]) -> float:
+    """Earlier groups drawn wider, so that a group whose curve equals a later one's still
+    shows around it."""
+    return max(4.0 - 1.0 * list(colours).index(group), 1.2)
+
+
 def _env_axes(n: int, rows: int = 1) -> tuple[plt.Figure, np.ndarray]:
-    fig, axes = plt.subplots(rows, n, figsize=(4.6 * n, 3.4 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, n, figsize=(5.2 * n, 4.2 * rows), squeeze=False)
     return fig, axes
 
 
-def score_distributions_figure(distributions: list[ScoreDistribution], path: Path) -> None:
+def _runs_note(counts: list[int]) -> str:
+    """How many runs each group of a panel has: ``n = 4 runs each`` or ``n = 3–5 runs``."""
+    if not counts:
+        return ""
+    low, high = min(counts), max(counts)
+    return f"n = {low} runs each" if low == high else f"n = {low}–{high} runs per group"
+
+
+def _group_legend(fig: plt.Figure, colours: dict[tuple[str, str], str], shown: set) -> None:
+    """One legend for the whole figure, right of every panel: a line per group drawn, then
+    the reference lines."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=2.5, label=_label(*g))
+               for g, c in colours.items() if g in shown]  # fmt: skip
+    handles += [
+        Line2D([], [], color="k", lw=0.8, ls="--", label="exact optimum"),
+        Line2D([], [], color="grey", lw=0.8, ls=":", label="uniform random (score 0)"),
+    ]
+    fig.legend(handles=handles, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
+
+
+def score_distributions_figure(
+    distributions: list[ScoreDistribution],
+    path: Path,
+    groups: list[tuple[str, str]] | None = None,
+) -> None:
     """Per env, each group's run-score distribution
     (:func:`~baselines.report.score_distributions`): the fraction of its runs whose exact
     normalised score is at least τ, with its 95% bootstrap band; the exact optimum (τ = 1)
-    and uniform random (τ = 0) marked."""
-    fig, axes = _env_axes(len(distributions))
-    for ax, dist in zip(axes[0], distributions, strict=True):
-        ax.set_title(dist.env_id, fontsize=9)
-        if not dist.curves:
-            ax.text(0.5, 0.5, "no policy learned (prediction)", ha="center", transform=ax.transAxes)
-            continue
-        for (algo, variant), (point, low, high, n) in dist.curves.items():
-            (line,) = ax.plot(dist.taus, point, label=f"{_label(algo, variant)}  n={n}")
-            ax.fill_between(dist.taus, low, high, color=line.get_color(), alpha=0.2)
-        ax.axvline(1.0, color="k", lw=0.8, ls="--", label="exact optimum")
-        ax.axvline(0.0, color="grey", lw=0.8, ls=":", label="uniform random")
-        ax.set_xlabel("normalised score τ (exact)")
-        ax.set_ylabel("fraction of runs with score ≥ τ")
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=7)
-    _save_figure(fig, path)
+    and uniform random (τ = 0) marked. ``groups`` (``(algo, variant)`` in the summary's
+    order) fixes each group's colour, the same as in :func:`sweep_curves_figure`; one legend
+    for all panels, outside them."""
+    if groups is None:
+        groups = [g for d in distributions for g in d.curves]
+    colours = _group_colours(groups)
+    shown: set = set()
+    with plt.rc_context(_SLIDE):
+        fig, axes = _env_axes(len(distributions))
+        for ax, dist in zip(axes[0], distributions, strict=True):
+            counts = [n for (_, _, _, n) in dist.curves.values()]
+            ax.set_title(f"{dist.env_id}\n{_runs_note(counts)}")
+            if not dist.curves:
+                ax.text(0.5, 0.5, "no policy learned (prediction)", ha="center",
+                        transform=ax.transAxes)  # fmt: skip
+                continue
+            for key, (point, low, high, _n) in dist.curves.items():
+                colour = colours[key]
+                ax.plot(dist.taus, point, color=colour, lw=_group_width(colours, key),
+                        label=_label(*key))  # fmt: skip
+                ax.fill_between(dist.taus, low, high, color=colour, alpha=0.15, lw=0)
+                shown.add(key)
+            ax.axvline(1.0, color="k", lw=0.8, ls="--")
+            ax.axvline(0.0, color="grey", lw=0.8, ls=":")
+            ax.set_xlabel("normalised score τ (exact)")
+            ax.set_ylabel("fraction of runs with score ≥ τ")
+            ax.set_ylim(-0.02, 1.02)
+        _group_legend(fig, colours, shown)
+        _save_figure(fig, path)
 
 
-def sweep_curves_figure(curves: list, path: Path) -> None:
+def sweep_curves_figure(
+    curves: list, path: Path, groups: list[tuple[str, str]] | None = None
+) -> None:
     """Per env (columns): the IQM across seeds of the exact normalised score (top) and of
     the value error (bottom) against environment steps, with 95% bootstrap bands; the exact
-    optimum (score 1, error 0) as a dashed line."""
+    optimum (score 1, error 0) as a dashed line. ``groups`` fixes the colours as in
+    :func:`score_distributions_figure`; one legend for all panels, outside them."""
     envs = list(dict.fromkeys(c.env_id for c in curves))
-    fig, axes = _env_axes(len(envs), rows=2)
-    for column, env_id in enumerate(envs):
-        top, bottom = axes[0, column], axes[1, column]
-        for c in (c for c in curves if c.env_id == env_id):
-            n = next(iter(c.runs.values())).shape[0] if c.runs else 0
-            label = f"{_label(c.algo, c.variant)}  n={n}"
-            for ax, name in ((top, "score"), (bottom, "value_error")):
-                if name not in c.bands:
-                    continue
-                point, low, high = c.bands[name]
-                if name == "value_error":  # log scale: an exact zero sits at the floor
-                    point, low, high = (np.maximum(v, 1e-12) for v in (point, low, high))
-                (line,) = ax.plot(c.steps, point, label=label)
-                ax.fill_between(c.steps, low, high, color=line.get_color(), alpha=0.2)
-        top.axhline(1.0, color="k", lw=0.8, ls="--", label="exact optimum")
-        top.set_ylabel("normalised score, IQM")
-        top.set_title(env_id, fontsize=9)
-        top.legend(fontsize=7)
-        if bottom.lines:
-            bottom.set_yscale("log")
-        bottom.set_ylabel("max |V̂ − V|, IQM (0: exact)")
-        bottom.set_xlabel("environment steps")
-    _save_figure(fig, path)
+    colours = _group_colours(
+        groups if groups is not None else [(c.algo, c.variant) for c in curves]
+    )
+    shown: set = set()
+    with plt.rc_context(_SLIDE):
+        fig, axes = _env_axes(len(envs), rows=2)
+        for column, env_id in enumerate(envs):
+            top, bottom = axes[0, column], axes[1, column]
+            counts = []
+            for c in (c for c in curves if c.env_id == env_id):
+                counts.append(next(iter(c.runs.values())).shape[0] if c.runs else 0)
+                colour = colours[(c.algo, c.variant)]
+                for ax, name in ((top, "score"), (bottom, "value_error")):
+                    if name not in c.bands:
+                        continue
+                    point, low, high = c.bands[name]
+                    if name == "value_error":  # log scale: an exact zero sits at the floor
+                        point, low, high = (np.maximum(v, 1e-12) for v in (point, low, high))
+                    width = _group_width(colours, (c.algo, c.variant))
+                    ax.plot(c.steps, point, color=colour, lw=width, label=_label(c.algo, c.variant))
+                    ax.fill_between(c.steps, low, high, color=colour, alpha=0.15, lw=0)
+                    shown.add((c.algo, c.variant))
+            top.axhline(1.0, color="k", lw=0.8, ls="--")
+            top.set_ylabel("normalised score, IQM")
+            top.set_title(f"{env_id}\n{_runs_note(counts)}")
+            if bottom.lines:
+                bottom.set_yscale("log")
+            bottom.set_ylabel("max |V̂ − V|, IQM\n(V*: control, v_π: prediction)")
+            bottom.set_xlabel("environment steps")
+        _group_legend(fig, colours, shown)
+        _save_figure(fig, path)

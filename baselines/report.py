@@ -401,12 +401,14 @@ def write_report(
         from baselines import plots as figures
 
         scores = out / "scores.png"
+        # every group in the summary's order: one colour per group in both figures
+        groups = list(dict.fromkeys(zip(summary["algo"], summary["variant"], strict=True)))
         distributions = score_distributions(frame, reps=2_000, seed=seed)
-        atomic_write(scores, lambda p: figures.score_distributions_figure(distributions, p))
+        atomic_write(scores, lambda p: figures.score_distributions_figure(distributions, p, groups))
         curves = learning_curves(frame, reps=min(reps, 2_000), seed=seed)
         if curves:
             path = out / "curves.png"
-            atomic_write(path, lambda p: figures.sweep_curves_figure(curves, p))
+            atomic_write(path, lambda p: figures.sweep_curves_figure(curves, p, groups))
             files += [scores, path]
         else:
             files.append(scores)

@@ -166,3 +166,47 @@ def test_lq_plots_the_gap_to_u_star_one_colour_per_variant_and_marks_divergence(
     )
     assert np.ptp(theta[0] * x + theta[1]) > 1.0  # the law itself would differ
     _assert_legends_outside(figures[-1])
+
+
+def test_sweep_figures_give_a_group_one_colour_everywhere_and_the_legend_room(tmp_path, figures):
+    from baselines.report import Curves, ScoreDistribution
+
+    steps = np.array([0.0, 50.0, 100.0])
+    band = (np.array([0.1, 0.5, 0.9]),) * 3
+    err = (np.array([1.0, 0.1, 0.01]),) * 3
+    runs = {"score": np.zeros((4, 3)), "value_error": np.zeros((4, 3))}
+    curves = [  # td0 (no score) first: its colour must not shift sarsa's in the top row
+        Curves("E1", "td0", "default", steps, {"value_error": runs["value_error"]},
+               {"value_error": err}),
+        Curves("E1", "sarsa", "default", steps, runs, {"score": band, "value_error": err}),
+        Curves("E2", "q-learning", "default", steps, runs, {"score": band, "value_error": err}),
+        Curves("E2", "sarsa", "default", steps, runs, {"score": band, "value_error": err}),
+    ]  # fmt: skip
+    groups = [("td0", "default"), ("sarsa", "default"), ("q-learning", "default")]
+    plots.sweep_curves_figure(curves, tmp_path / "curves.png", groups)
+    fig = figures[-1]
+    colour: dict[str, set] = {}
+    for ax in fig.axes:
+        for line in ax.lines:
+            if not line.get_label().startswith("_"):
+                colour.setdefault(line.get_label(), set()).add(line.get_color())
+    assert {k: len(v) for k, v in colour.items()} == {"td0": 1, "sarsa": 1, "q-learning": 1}
+    assert len({next(iter(v)) for v in colour.values()}) == 3
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()][:3] == ["td0", "sarsa", "q-learning"]
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    right = max(ax.get_window_extent(renderer).x1 for ax in fig.axes)
+    assert legend.get_window_extent(renderer).x0 >= right
+    assert fig.axes[0].title.get_fontsize() >= 12 and legend.get_texts()[0].get_fontsize() >= 10
+
+    taus = np.linspace(0, 1, 5)
+    dist = ScoreDistribution(
+        "E1", taus, {("sarsa", "default"): (np.ones(5), np.ones(5), np.ones(5), 4)}
+    )
+    plots.score_distributions_figure([dist], tmp_path / "scores.png", groups)
+    (ax,) = figures[-1].axes
+    (line,) = [x for x in ax.lines if x.get_label() == "sarsa"]
+    assert line.get_color() == next(iter(colour["sarsa"]))  # as in curves.png
+    assert ax.get_legend() is None and len(figures[-1].legends) == 1
+    assert ax.get_title() == "E1\nn = 4 runs each"

@@ -233,8 +233,10 @@ def curve_figure(result: Comparison, path: Path) -> None:
             ax = panels[-1]
             for key in errors:
                 x, y = _series(result, key)
-                ax.semilogy(x, np.maximum(y, 1e-12), label=labels[key],
-                            ls="-" if "on_policy" in key else "--")  # fmt: skip
+                # all states wide and pale beneath, so that an equal on-path line shows on it
+                style = ({"lw": 3.5, "alpha": 0.45} if key.endswith("error_max")
+                         else {"lw": 1.4, "ls": "--" if "mean" in key else "-"})  # fmt: skip
+                ax.semilogy(x, np.maximum(y, 1e-12), label=labels[key], **style)
             ax.set_ylabel("|u − u*|" if errors == ["control_error_max"] else "value error")
             _outside_legend(ax)
     panels[0].set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
@@ -256,9 +258,10 @@ def _score_panel(top, result: Comparison) -> None:
 
 
 def _agreement_panel(ax, result: Comparison) -> None:
-    ax.plot(*_series(result, "policy_agreement"), ls="--", label="all states")
+    # all states wide and pale beneath, so that an equal on-path line shows on it
+    ax.plot(*_series(result, "policy_agreement"), lw=3.5, alpha=0.45, label="all states")
     if (series := _series(result, "policy_agreement_on_policy")) is not None:
-        ax.plot(*series, label="on its own path\n(states the greedy policy reaches)")
+        ax.plot(*series, lw=1.4, label="on its own path\n(states the greedy policy reaches)")
     ax.axhline(1.0, color="k", lw=0.8, ls="--")
     ax.set_ylim(-0.02, 1.05)
     ax.set_ylabel("policy agreement\n(fraction of states)")

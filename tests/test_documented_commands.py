@@ -1,16 +1,19 @@
-"""Every ``rlbasics`` command the README shows runs as a user types it, progress bar on.
+"""Every ``rlbasics`` command the README and the docs show runs as a user types it, progress
+bar on.
 
-The ``$ rlbasics ...`` lines are read from README.md, so a newly documented command is
-tested the moment it is written down. Each runs as the installed console script in a fresh
-process with its working directory in pytest's ``tmp_path`` (relative ``--out`` folders and
-the sweep store land there) and with stderr on a pseudo-terminal: the bars are drawn only on
-a terminal (tqdm's ``disable=None``), so a pipe would hide a crash inside one (``rlbasics lq
---method ppo`` once died in the bar with ``KeyError: 'policy_agreement'``). stdout stays a
-pipe, so ``--json`` output can be parsed. Budgets are replaced by tiny ones (``--timesteps``,
-``--iterations``, ``--runs``/``--steps``, ...); every other option is the README's. Beyond
-the README's lines, ``compare`` runs on every kind of env it accepts, ``lq`` with every
-method and ``bandit`` with every figure. Documented sweep files are planned in full
-(``--dry-run``); a tiny sweep file runs for real and ``report`` summarises its store.
+The ``$ rlbasics ...`` lines are read from README.md and docs/**/*.md (the pages generated at
+build time are not files there and show no ``$`` lines), so a newly documented command is
+tested the moment it is written down; a line shown on several pages runs once. Each runs as
+the installed console script in a fresh process with its working directory in pytest's
+``tmp_path`` (relative ``--out`` folders and the sweep store land there) and with stderr on
+a pseudo-terminal: the bars are drawn only on a terminal (tqdm's ``disable=None``), so a
+pipe would hide a crash inside one (``rlbasics lq --method ppo`` once died in the bar with
+``KeyError: 'policy_agreement'``). stdout stays a pipe, so ``--json`` output can be parsed.
+Budgets are replaced by tiny ones (``--timesteps``, ``--iterations``, ``--runs``/``--steps``,
+...); every other option is the page's. Beyond the documented lines, ``compare`` runs on
+every kind of env it accepts, ``lq`` with every method and ``bandit`` with every figure.
+Documented sweep files are planned in full (``--dry-run``); a tiny sweep file runs for real
+and ``report`` summarises its store.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from rl_envs.cli import build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+#: README.md and every page of the docs site.
+PAGES = [README, *sorted((ROOT / "docs").rglob("*.md"))]
 BIN = Path(sys.executable).parent
 RLBASICS = BIN / "rlbasics"
 COLUMNS, ROWS = 100, 24
@@ -48,7 +53,7 @@ COLUMNS, ROWS = 100, 24
 @dataclass(frozen=True)
 class Command:
     argv: tuple[str, ...]  # after "rlbasics"
-    source: str  # "README.md:LINE" or "coverage"
+    source: str  # "PAGE:LINE" (README.md, docs/...) or "coverage"
     options: tuple[str, ...] = ()  # --options the README line's comment names
 
     @property
@@ -56,7 +61,7 @@ class Command:
         return self.argv[0]
 
 
-def readme_commands(text: str) -> list[Command]:
+def readme_commands(text: str, page: str = "README.md") -> list[Command]:
     """Each ``$ rlbasics ...`` line of ``text`` (inside code blocks), its comment dropped;
     the ``--options`` the comment names are kept for the ``--help`` check."""
     out = []
@@ -66,14 +71,13 @@ def readme_commands(text: str) -> list[Command]:
         argv = shlex.split(line[2:], comments=True)
         comment = line.partition(" #")[2]
         out.append(
-            Command(
-                tuple(argv[1:]), f"README.md:{number}", tuple(re.findall(r"--[a-z-]+", comment))
-            )
+            Command(tuple(argv[1:]), f"{page}:{number}", tuple(re.findall(r"--[a-z-]+", comment)))
         )
     return out
 
 
-README_COMMANDS = readme_commands(README.read_text(encoding="utf-8"))
+TEXTS = {path.relative_to(ROOT).as_posix(): path.read_text(encoding="utf-8") for path in PAGES}
+README_COMMANDS = [cmd for page, text in TEXTS.items() for cmd in readme_commands(text, page)]
 
 #: What the README's lines do not show but the CLI accepts: compare on every kind of env
 #: (tabular with a tabular learner, DQN, PPO and A2C; the bandit with DQN and PPO; the LQ
@@ -365,7 +369,8 @@ def test_every_subcommand_has_a_rule_and_a_readme_line() -> None:
     subs = set(_subparsers())
     assert set(RULES) == subs, "give each subcommand a Rule: its tiny budget and its bar"
     shown = {c.sub for c in README_COMMANDS}
-    assert subs <= shown, f"no `$ rlbasics` line in README.md for {sorted(subs - shown)}"
+    assert subs <= shown, f"no `$ rlbasics` line in README.md or docs/ for {sorted(subs - shown)}"
+    assert any(c.source.startswith("docs/") for c in README_COMMANDS), "no `$ rlbasics` in docs/"
 
 
 def test_coverage_reaches_every_kind_of_env_and_every_choice() -> None:
@@ -428,9 +433,9 @@ def test_sweep_runs_with_a_bar_and_report_reads_it(tiny_sweep: tuple[Run, Path])
 
 @pytest.mark.slow
 def test_readme_sweep_file_plans_and_its_errors_are_as_shown(tmp_path: Path) -> None:
-    """The README's example sweep file plans its 120 runs, and the two mistakes the README
-    shows give the errors it shows, at the lines it shows."""
-    text = README.read_text(encoding="utf-8")
+    """The docs' example sweep file plans its 120 runs, and the two mistakes the page shows
+    give the errors it shows, at the lines it shows."""
+    (text,) = [t for t in TEXTS.values() if "```toml\n" in t]  # docs/guides/sweeps.md
     toml = re.search(r"^```toml\n(.*?)^```", text, re.S | re.M).group(1)
     shown = [line for line in text.splitlines() if line.startswith("rlbasics: my-sweep.toml:")]
     assert len(shown) == 2

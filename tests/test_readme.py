@@ -1,11 +1,14 @@
-"""Every ```python block of README.md runs as written and prints what the README shows.
+"""Every ```python block of README.md and of docs/**/*.md runs as written and prints what
+the page shows.
 
 Each block runs as a script of its own (``python block.py``) in a fresh process, with the
 working directory in pytest's ``tmp_path`` so anything it writes lands there. The fenced
 ```text block right after it is its output: the printed output must match it, compared as
 doctest does with ELLIPSIS and NORMALIZE_WHITESPACE (``...`` stands for what changes between
 runs, such as a wall time; every number shown is checked). A block whose first line says
-``# needs a Ray cluster`` is skipped; nothing else is.
+``# needs a Ray cluster`` is skipped; nothing else is. A block shown on two pages with the
+same output (README's example is also in the docs) runs once. The pages generated at build
+time (docs/gen_pages.py) are not files in docs/ and print no python blocks.
 """
 
 from __future__ import annotations
@@ -20,7 +23,10 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+#: README.md and every page of the docs site (sorted, so the test ids are stable).
+PAGES = [README, *sorted((ROOT / "docs").rglob("*.md"))]
 #: A fenced block: its language (may be empty) and its body.
 FENCE = re.compile(r"^```([\w+-]*)[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
 #: Blocks whose first line says this need a cluster and are skipped.
@@ -34,13 +40,14 @@ FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 class Block:
     lang: str
     code: str
-    line: int  # of the opening fence in README.md
+    line: int  # of the opening fence in its page
     output: str | None = None  # the ```text block right after a python block
+    page: str = "README.md"  # relative to the checkout
 
     @property
     def title(self) -> str:
         first = next((s for s in self.code.splitlines() if s.strip()), "")
-        return f"README.md:{self.line}: {first.strip()}"
+        return f"{self.page}:{self.line}: {first.strip()}"
 
 
 def fenced_blocks(text: str) -> list[Block]:
@@ -50,7 +57,7 @@ def fenced_blocks(text: str) -> list[Block]:
     ]
 
 
-def python_blocks(text: str) -> list[Block]:
+def python_blocks(text: str, page: str = "README.md") -> list[Block]:
     """The python blocks, each with the ```text block that follows it as its output."""
     blocks = fenced_blocks(text)
     out = []
@@ -59,23 +66,49 @@ def python_blocks(text: str) -> list[Block]:
             continue
         after = blocks[i + 1] if i + 1 < len(blocks) else None
         shown = after.code if after is not None and after.lang == "text" else None
-        out.append(Block(block.lang, block.code, block.line, shown))
+        out.append(Block(block.lang, block.code, block.line, shown, page))
     return out
 
 
-TEXT = README.read_text(encoding="utf-8")
-BLOCKS = python_blocks(TEXT)
+TEXTS = {path.relative_to(ROOT).as_posix(): path.read_text(encoding="utf-8") for path in PAGES}
+ALL_BLOCKS = [b for page, text in TEXTS.items() for b in python_blocks(text, page)]
+
+
+def _unique(blocks: list[Block]) -> list[Block]:
+    """The first of each (code, output) pair: a block repeated on another page runs once."""
+    seen: set[tuple[str, str | None]] = set()
+    out = []
+    for block in blocks:
+        if (block.code, block.output) not in seen:
+            seen.add((block.code, block.output))
+            out.append(block)
+    return out
+
+
+BLOCKS = _unique(ALL_BLOCKS)
 
 
 def _param(block: Block) -> pytest.param:
     slow = any(hint in block.code for hint in SLOW_HINTS)
-    return pytest.param(block, id=f"line{block.line}", marks=[pytest.mark.slow] if slow else [])
+    page = block.page.removesuffix(".md")
+    return pytest.param(
+        block, id=f"{page}:line{block.line}", marks=[pytest.mark.slow] if slow else []
+    )
 
 
 def test_every_python_fence_is_collected() -> None:
-    opened = [i for i, line in enumerate(TEXT.splitlines(), 1) if line.startswith("```python")]
-    assert [b.line for b in BLOCKS] == opened, "a ```python fence is not closed by a ``` line"
+    for page, text in TEXTS.items():
+        opened = [i for i, line in enumerate(text.splitlines(), 1) if line.startswith("```python")]
+        collected = [b.line for b in ALL_BLOCKS if b.page == page]
+        assert collected == opened, f"{page}: a ```python fence is not closed by a ``` line"
     assert len(BLOCKS) >= 6
+    assert any(b.page.startswith("docs/") for b in BLOCKS), "no python block in docs/"
+
+
+def test_a_repeated_block_runs_once() -> None:
+    one, two = python_blocks("```python\nprint(1)\n```\n```text\n1\n```\n", "a.md") * 2
+    other = Block("python", "print(1)\n", 1, "2\n", "b.md")
+    assert _unique([one, two, other]) == [one, other]
 
 
 @pytest.mark.parametrize("block", [_param(b) for b in BLOCKS])
@@ -110,7 +143,7 @@ def test_block_runs_and_prints_what_the_readme_shows(block: Block, tmp_path: Pat
     if not checker.check_output(block.output, proc.stdout, FLAGS):
         example = doctest.Example(source="", want=block.output)
         diff = checker.output_difference(example, proc.stdout, FLAGS)
-        pytest.fail(f"{block.title}: the output differs from the README's\n{diff}")
+        pytest.fail(f"{block.title}: the output differs from the page's\n{diff}")
 
 
 def test_output_check_is_strict_on_numbers() -> None:

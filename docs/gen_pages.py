@@ -128,6 +128,32 @@ def page(env_id: str) -> str:
     if hasattr(env, "model"):
         lines += ["## The exact solution", "", f"`rlbasics solve {env_id}` prints:", ""]
         lines += ["```text", run(["solve", env_id]).rstrip(), "```", ""]
+    if hasattr(env, "system"):  # the LQ system: the Riccati optimum of its horizon
+        from rl_envs.solvers import lq_solve
+
+        sol = lq_solve(env.system, horizon=env.horizon)
+        theta1, theta2 = sol.gains[0]
+        lines += ["## The exact solution", ""]
+        lines += [
+            f"`rl_envs.solvers.lq_solve(env.unwrapped.system, horizon={env.horizon})`: the "
+            f"optimal expected return J* = {sol.expected_return:.4f}, with the law "
+            f"u*_0(x) = {theta1:.4f}·x {theta2:+.4f} at the first step (time-varying gains "
+            "`sol.gains`, one row (θ1_t, θ2_t) per step). See [The LQ system](../guides/lq.md).",
+            "",
+        ]
+    if env_id.startswith("RLBasics/KArmedBandit"):  # truth redrawn per task: no one model
+        from baselines.bandits import expected_max_reward
+
+        best = expected_max_reward(k=env.k, q_mean=env.q_mean, q_std=env.q_std)
+        lines += ["## The exact truth", ""]
+        lines += [
+            "Each task's q*(a) is on the unwrapped env (`q_star`, `optimal_action`; "
+            "`info` has `optimal` and `regret`). The best average reward over tasks, "
+            f"E[max_a q*(a)], is {best:.4f} for k = {env.k} "
+            "(`baselines.bandits.expected_max_reward`, by numerical integration). See "
+            "[The 10-armed testbed](../guides/bandit.md).",
+            "",
+        ]
     env.close()
     return "\n".join(lines)
 

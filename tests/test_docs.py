@@ -61,6 +61,8 @@ def test_site_builds_strict_with_a_page_per_env(tmp_path: Path) -> None:
         assert "Action Space" in page, f"{env_id}: its docstring's sections are not on its page"
     grid = (site / "envs" / "gridworld" / "index.html").read_text(encoding="utf-8")
     assert "24.419" in grid  # v*(A), from `rlbasics solve`
+    assert "-51.5026" in (site / "envs" / "linearquadratic" / "index.html").read_text()  # J*
+    assert "1.5388" in (site / "envs" / "karmedbandit" / "index.html").read_text()
     assert "gridworld_model" in grid and "off_grid_reward" in grid  # the builder's kwargs
     api = (site / "api" / "rl_envs" / "index.html").read_text(encoding="utf-8")
     assert "value_iteration" in api and "policy_evaluation" in api

@@ -10,6 +10,7 @@ exact solution as ``rlbasics solve`` prints it.
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import inspect
 import io
@@ -48,6 +49,29 @@ SYMBOLS = {
         "R": "a red cell: entering it costs red_reward",
     },
 }
+
+
+#: The test files that pin each env's published numbers (one file per published table).
+PINNED_BY = {
+    "GridWorld": ["test_gridworld_fig3_2_3_5.py"],
+    "RobotRoom": ["test_robot_room_aima_fig17.py"],
+    "CliffRoom": ["test_cliff_room_deck001.py"],
+    "RecyclingRobot": ["test_recycling_robot_ex3_3.py"],
+    "ThreeStateMDP": ["test_geron_fig18_7_18_8.py", "test_geron_fig18_9.py"],
+    "TicTacToe": ["test_tic_tac_toe_deck003.py"],
+    "KArmedBandit": ["test_bandits.py", "test_bandit_figures.py"],
+    "LinearQuadratic": ["test_lq.py", "test_lq_learners.py"],
+}
+TESTS = Path(__file__).resolve().parents[1] / "tests"
+
+
+def pinned(name: str) -> list[str]:
+    """A line per test file pinning env ``name``: the file and its docstring's summary."""
+    out = []
+    for file in PINNED_BY.get(name, []):
+        doc = ast.get_docstring(ast.parse((TESTS / file).read_text(encoding="utf-8"))) or ""
+        out.append(f"- `tests/{file}`: {' '.join(doc.split(chr(10) * 2)[0].split())}")
+    return out
 
 
 def env_ids() -> list[str]:
@@ -154,6 +178,9 @@ def page(env_id: str) -> str:
             "[The 10-armed testbed](../guides/bandit.md).",
             "",
         ]
+    if pinned(name):
+        lines += ["## The published numbers it reproduces", "", *pinned(name), ""]
+        lines += ["All of them: [What the tests pin](../tests-pin.md).", ""]
     env.close()
     return "\n".join(lines)
 

@@ -136,3 +136,12 @@ def test_docstring_sections_and_literal_blocks_become_markdown() -> None:
     assert gen.home_page("[Q](docs/quickstart.md) [x](https://a/docs/b)") == (
         "[Q](quickstart.md) [x](https://a/docs/b)"
     )
+
+
+def test_every_env_page_names_the_tests_that_pin_it() -> None:
+    gen = _gen_pages()
+    names = {i.split("/")[1].split("-")[0] for i in _rlbasics_ids()}
+    assert set(gen.PINNED_BY) == names, "a new env needs its test files in PINNED_BY"
+    for name in names:
+        lines = gen.pinned(name)
+        assert lines and all(": " in line and line.split(": ", 1)[1] for line in lines), name

@@ -324,7 +324,8 @@ def cmd_figure(args: argparse.Namespace) -> int:
     }
     text = to_json(table, indent=2)
     _write(out / f"{stem}.json", lambda p: p.write_text(text + "\n"))
-    print(f"{data.env_id}  γ = {data.gamma}: max |Q̂ − q*| (exact q*)")
+    made = ", ".join(f"{k}={v!r}" for k, v in data.env_kwargs.items())
+    print(f"{data.env_id}{f' ({made})' if made else ''}  γ = {data.gamma}: max |Q̂ − q*| (exact q*)")
     for c in curves:
         unit = "sweeps" if c is data.sweeps else "steps"
         print(f"  {c.label:40s} {c.error[-1]:10.4g} after {c.x[-1]} {unit}")

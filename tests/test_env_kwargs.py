@@ -98,6 +98,8 @@ def test_cli_compare_refuses_a_bad_env_kwarg_on_one_line(capsys):
 def test_cli_figure_takes_env_kwargs(tmp_path, capsys):
     argv = ["figure", "18-9", "--env", ROOM, "--no-dqn", "--steps", "200", "--sweeps", "5"]
     assert main([*argv, "-k", 'desc=["S..+", "....", "...-"]', "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("RLBasics/RobotRoom-v0 (desc=['S..+', '....', '...-'])  γ = 1.0")
     table = json.loads((tmp_path / "figure-18-9.json").read_text())
     desc = {"desc": ["S..+", "....", "...-"]}
     assert table["env_kwargs"] == desc

@@ -193,7 +193,7 @@ def _size(row: dict[str, Any]) -> str:
 def cmd_envs(args: argparse.Namespace) -> int:
     rows = [_env_row(env_id) for env_id in rl_envs.ENV_IDS]
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print(json.dumps(rows, indent=2, default=repr))  # a default JSON cannot hold: its repr
         return 0
     width = max(len(r["id"]) for r in rows)
     for row in rows:

@@ -304,11 +304,8 @@ def format_summary(summary: pd.DataFrame) -> str:
         )
 
     lines = []
-    for env_id, block in summary.groupby("env_id", sort=False):
-        optimum = block["return_optimal"].iloc[0]
-        lines.append(
-            f"{env_id}   (exact optimal return {optimum:.6g})" if np.isfinite(optimum) else env_id
-        )
+    for env_id, optimum, block in _env_blocks(summary):
+        lines.append(f"{env_id}   (exact optimal return {optimum:.6g})" if optimum else env_id)
         header = (
             f"  {'algo':14s} {'variant':28s} {'runs':>5s}  {'score IQM [95% CI]':24s} "
             f"{'value error IQM [95% CI]':27s} {'optimal':>8s} {'from step':>10s}"
@@ -334,6 +331,16 @@ def format_summary(summary: pd.DataFrame) -> str:
         "median step from which it stayed optimal; ✗: failed runs, not counted"
     )
     return "\n".join(lines)
+
+
+def _env_blocks(summary: pd.DataFrame) -> Iterator[tuple[str, float | None, pd.DataFrame]]:
+    """The summary's rows per env and exact optimum, in the summary's order: variants of one
+    id made with other env keyword arguments (their own map) have their own optimum and
+    their own heading; ``None`` where no row has one (prediction)."""
+    for env_id, block in summary.groupby("env_id", sort=False):
+        optima = block["return_optimal"].map(lambda v: f"{v:.12g}" if np.isfinite(v) else "")
+        for key, part in block.groupby(optima, sort=False):
+            yield env_id, (float(key) if key else None), part
 
 
 def _short(text: str, width: int) -> str:

@@ -252,3 +252,16 @@ def test_the_cli_refuses_too_many_resamples_in_one_line(tmp_path, capsys):
         f"rlbasics: reps must be an integer in {MIN_REPS}..{MAX_REPS}, got 10000000000"
     )
     assert not (tmp_path / "s" / "report").exists()  # refused before anything was written
+
+
+def test_variants_of_one_env_with_other_optima_get_their_own_heading():
+    """A sweep of the shipped map and a student's map (env_kwargs) of one id: the summary
+    headlined the first variant's exact optimum above both."""
+    table = _table()
+    own = table[table["algo"] == "sarsa"].assign(variant="env.step_reward=-0.5",
+                                                 return_optimal=-1.02257)  # fmt: skip
+    text = format_summary(summarize(pd.concat([table, own]), reps=200))
+    headings = [line for line in text.splitlines() if line.startswith("E ")]
+    assert headings == ["E   (exact optimal return 17.5)", "E   (exact optimal return -1.02257)"]
+    block = text.split(headings[1])[1].split("\n\n")[0]
+    assert "env.step_reward=-0.5" in block and "alpha=0.5" not in block

@@ -435,7 +435,7 @@ def test_sweep_runs_with_a_bar_and_report_reads_it(tiny_sweep: tuple[Run, Path])
 def test_readme_sweep_file_plans_and_its_errors_are_as_shown(tmp_path: Path) -> None:
     """The docs' example sweep file plans its 120 runs, and the two mistakes the page shows
     give the errors it shows, at the lines it shows."""
-    (text,) = [t for t in TEXTS.values() if "```toml\n" in t]  # docs/guides/sweeps.md
+    text = TEXTS["docs/guides/sweeps.md"]
     toml = re.search(r"^```toml\n(.*?)^```", text, re.S | re.M).group(1)
     shown = [line for line in text.splitlines() if line.startswith("rlbasics: my-sweep.toml:")]
     assert len(shown) == 2
@@ -455,6 +455,24 @@ def test_readme_sweep_file_plans_and_its_errors_are_as_shown(tmp_path: Path) -> 
         printed = run.terminal.strip().splitlines()[-1]
         prefix = expected.removesuffix("...").rstrip()
         assert printed.startswith(prefix), f"README shows\n{expected}\nCLI prints\n{printed}"
+
+
+TOML_BLOCKS = [
+    (page, m.start(), m.group(1))
+    for page, text in TEXTS.items()
+    for m in re.finditer(r"^```toml\n(.*?)^```", text, re.S | re.M)
+]
+
+
+@pytest.mark.parametrize(
+    "page, toml", [(p, t) for p, _, t in TOML_BLOCKS], ids=[f"{p}:{i}" for p, i, _ in TOML_BLOCKS]
+)
+def test_every_documented_sweep_file_plans(page: str, toml: str, tmp_path: Path) -> None:
+    """Every sweep file a page shows is planned in full (``--dry-run``) as a user would."""
+    (tmp_path / "shown.toml").write_text(toml)
+    run = run_on_terminal([str(RLBASICS), "sweep", "shown.toml", "--dry-run"], tmp_path)
+    assert run.returncode == 0, run.describe()
+    assert re.fullmatch(r"(\d+) runs, \1 to do; store runs/[\w.-]+", run.stdout.splitlines()[-1])
 
 
 def test_help_lists_every_subcommand_with_its_summary(tmp_path: Path) -> None:

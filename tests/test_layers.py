@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("rl_envs", "baselines")
 
 #: Each module's layer, lowest first; a module may import only from its own layer or below
-#: (README "Layout" draws the same table). A new module must be placed here.
+#: (docs/layout.md draws the same table). A new module must be placed here.
 LAYERS: dict[str, int] = {
     # rl_envs: the truth
     "rl_envs.checks": 0,

@@ -64,7 +64,10 @@ def _write_outputs(result: Comparison, truth: Truth, out: Path) -> None:
     from baselines import plots  # matplotlib: only when figures are written
 
     figures: dict[str, tuple[str, Callable[[Path], None]]] = {
-        "values": ("values.png", lambda p: plots.values_figure(truth, result.judgement, p)),
+        "values": (
+            "values.png",
+            lambda p: plots.values_figure(truth, result.judgement, p, plots.run_title(result)),
+        ),
         "control": ("control.png", lambda p: plots.control_figure(result, p)),
         "online": ("online.png", lambda p: plots.bandit_online_figure(result, p)),
     }

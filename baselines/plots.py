@@ -48,6 +48,16 @@ _MARKERS = {
 _EXIT_REWARDS = {"RobotRoomEnv": {"+": "goal_reward", "-": "pit_reward"}}
 
 
+def run_title(result: Comparison) -> str:
+    """``ENV_ID  ALGO  seed N``, with the env keyword arguments the run was made with (a
+    student's map is named on its figures; a long value is cut at 40 characters)."""
+    made = ""
+    if result.env_kwargs:
+        shown = [f"{k}={v!r}" for k, v in result.env_kwargs.items()]
+        made = " (" + ", ".join(s if len(s) <= 40 else s[:39] + "…" for s in shown) + ")"
+    return f"{result.env_id}{made}  {result.algo}  seed {result.seed}"
+
+
 def _env_kwarg(env, name: str) -> float:
     """The value ``env`` was built with for keyword ``name``: its spec's, else the default."""
     import inspect
@@ -103,7 +113,7 @@ def _heatmap(
         else:
             sep = ", " if words else ""
             label = "·" if model.terminal[s] else sep.join(symbols[actions[s]])
-            number = f"{values[s]:.2f}"
+            number = f"{values[s] + 0.0:.2f}"  # + 0.0: a -0.0 prints as 0.00
         if model.state_names is not None and words:  # no grid: the state's name
             label = f"{model.state_names[s]}: {label}"
         ax.text(c, r + 0.08, f"{label}\n{number}", ha="center", va="center", fontsize=8,
@@ -128,9 +138,11 @@ def _heatmap(
     return im
 
 
-def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None:
+def values_figure(
+    truth: TabularTruth, judgement: Judgement, path: Path, title: str | None = None
+) -> None:
     """Exact V* with every optimal action, beside the learned values with the greedy action,
-    on one colour scale (the panels compare)."""
+    on one colour scale (the panels compare); ``title`` above them (e.g. :func:`run_title`)."""
     a = judgement.arrays
     if "evaluates" in a:  # a prediction learner: v_π of the evaluated policy vs V̂
         acts = a["evaluates"] > 0
@@ -138,7 +150,7 @@ def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None
             ("v_π (exact), π's actions", a["V_pi"], acts, None),
             ("learned V̂", a["V_hat"], acts, None),
         ]
-        return _panels(truth, panels, path, "value: v_π (exact), V̂ (learned)")
+        return _panels(truth, panels, path, "value: v_π (exact), V̂ (learned)", title)
     greedy = a["greedy_mask"]
     # a state is wrong when its greedy set holds an action that is not optimal
     wrong = (greedy & ~truth.solution.optimal_actions).any(axis=1) & ~truth.model.terminal
@@ -152,10 +164,19 @@ def values_figure(truth: TabularTruth, judgement: Judgement, path: Path) -> None
     if "V_pi" in a:
         panels.append((f"exact V^π of the learned policy,\n{label}", a["V_pi"], greedy, wrong))
         names.append("V^π (exact)")
-    _panels(truth, panels, path, "value: " + ", ".join(names))
+    _panels(truth, panels, path, "value: " + ", ".join(names), title)
 
 
-def _panels(truth: TabularTruth, panels: list, path: Path, cbar_label: str) -> None:
+def exact_values_figure(truth: TabularTruth, path: Path) -> None:
+    """The exact V* of an env with every optimal action: the V* panel of
+    :func:`values_figure` alone (the docs' env pages)."""
+    panel = ("V* and all optimal actions (exact)", truth.solution.V, truth.solution.optimal_actions)
+    _panels(truth, [(*panel, None)], path, f"V* (exact, γ = {truth.gamma:g})")
+
+
+def _panels(
+    truth: TabularTruth, panels: list, path: Path, cbar_label: str, title: str | None = None
+) -> None:
     """The panels side by side on one colour scale, with one labelled colour bar."""
     rows, cols = truth.env.layout.shape
     shown = np.concatenate([_shown_values(truth.env, p[1]) for p in panels])
@@ -164,16 +185,24 @@ def _panels(truth: TabularTruth, panels: list, path: Path, cbar_label: str) -> N
     fig, axes = plt.subplots(1, len(panels), figsize=(3.4 * len(panels) + 0.8,
                                                       0.6 + 3.2 * rows / cols))  # fmt: skip
     axes = np.atleast_1d(axes)
-    for ax, (title, values, actions, wrong) in zip(axes, panels, strict=True):
-        im = _heatmap(ax, truth, values, actions, title, wrong, limits)
+    for ax, (name, values, actions, wrong) in zip(axes, panels, strict=True):
+        im = _heatmap(ax, truth, values, actions, name, wrong, limits)
     bar = fig.colorbar(im, ax=list(axes), shrink=0.8)
-    bar.set_label(cbar_label + " (one scale)", fontsize=8)
+    bar.set_label(cbar_label + (" (one scale)" if len(panels) > 1 else ""), fontsize=8)
+    if title is not None:
+        fig.suptitle(title, fontsize=9)
     _save_figure(fig, path, layout=False)
 
 
 def _outside_legend(ax, **kwargs) -> None:
     """The axes' legend to the right of it, where it covers no curve."""
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              **kwargs)  # fmt: skip
+
+
+def _legend_below(ax, **kwargs) -> None:
+    """The axes' legend under it (below its x label), for panels side by side."""
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), borderaxespad=0.0,
               **kwargs)  # fmt: skip
 
 
@@ -239,7 +268,7 @@ def curve_figure(result: Comparison, path: Path) -> None:
                 ax.semilogy(x, np.maximum(y, 1e-12), label=labels[key], **style)
             ax.set_ylabel("|u − u*|" if errors == ["control_error_max"] else "value error")
             _outside_legend(ax)
-    panels[0].set_title(f"{result.env_id}  {result.algo}  seed {result.seed}", fontsize=9)
+    panels[0].set_title(run_title(result), fontsize=9)
     panels[-1].set_xlabel("environment steps")
     _save_figure(fig, path)
 
@@ -336,7 +365,8 @@ def bandit_online_figure(result: Comparison, path: Path) -> None:
     top.set_ylabel("average reward")
     bottom.set_ylabel("% optimal action")
     bottom.set_xlabel("pulls")
-    top.legend(fontsize=7)
+    _outside_legend(top)
+    _outside_legend(bottom)
     top.set_title(
         f"{result.env_id}  {result.algo}  {m['tasks']} tasks  seed {result.seed}", fontsize=9
     )
@@ -394,16 +424,22 @@ def lq_figure(runs: dict[str, LQRun], optimum: LQSolution, path: Path) -> None:
 
 
 def control_figure(result: Comparison, path: Path) -> None:
-    """The learned control law u(x) against the optimal u*(x) (Riccati, step 0)."""
+    """The learned control law u(x) against the optimal u*(x) (Riccati, step 0), and their
+    gap u(x) − u*(x) (near the optimum the two laws lie on top of each other)."""
     a, m = result.judgement.arrays, result.metrics
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(a["x"], a["u_star"], color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)")
-    ax.plot(a["x"], a["u"], lw=1, label=f"{result.algo} mean action "
-            f"(θ ≈ {m['theta1']:.3f}, {m['theta2']:.3f})")  # fmt: skip
-    ax.set_xlabel("x")
-    ax.set_ylabel("u(x)")
-    ax.legend(fontsize=8)
-    ax.set_title(f"{result.env_id}  {result.algo}  J*/J = {m['normalized_score']:.4f}", fontsize=9)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    learned = f"{result.algo} mean action (θ ≈ {m['theta1']:.3f}, {m['theta2']:.3f})"
+    top.plot(a["x"], a["u_star"], color="k", lw=2, alpha=0.4, label="u*(x), step 0 (Riccati)")
+    top.plot(a["x"], a["u"], lw=1, color="C0", label=learned)
+    top.set_ylabel("u(x)")
+    _outside_legend(top)
+    bottom.axhline(0.0, color="k", lw=0.8, ls="--", label="u*(x): gap 0")
+    bottom.plot(a["x"], np.asarray(a["u"]) - np.asarray(a["u_star"]), lw=1, color="C0",
+                label=f"{result.algo}: u(x) − u*(x)")  # fmt: skip
+    bottom.set_xlabel("x")
+    bottom.set_ylabel("u(x) − u*(x)")
+    _outside_legend(bottom)
+    top.set_title(f"{run_title(result)}  J*/J = {m['normalized_score']:.4f}", fontsize=9)
     _save_figure(fig, path)
 
 
@@ -420,7 +456,7 @@ def error_curves_figure(data: ErrorCurves, path: Path) -> None:
         ax.axhline(0.0, color="k", lw=0.8, ls="--", label="exact q* (value iteration)")
         ax.set_ylabel("max |Q̂ − q*|")
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
-        ax.legend(fontsize=8)
+        _legend_below(ax)
     fig.suptitle(f"{data.env_id}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
     _save_figure(fig, path)
 

@@ -5,7 +5,8 @@ is the front page on GitHub and on the site; its blocks are tested as README's).
 page is read off the code, so it cannot drift from it: the env class's docstring (its
 gymnasium sections), the keyword arguments of the module's ``*_model`` builder
 (``inspect.signature``), the map and its symbols where the env has a ``desc``, and the
-exact solution as ``rlbasics solve`` prints it.
+exact solution as ``rlbasics solve`` prints it, with its V* picture where the states are
+cells of a map (drawn by ``baselines.plots``: the ``docs`` extra installs matplotlib).
 """
 
 from __future__ import annotations
@@ -152,6 +153,17 @@ def page(env_id: str) -> str:
     if hasattr(env, "model"):
         lines += ["## The exact solution", "", f"`rlbasics solve {env_id}` prints:", ""]
         lines += ["```text", run(["solve", env_id]).rstrip(), "```", ""]
+        if layout is not None:
+            picture = f"{slug(env_id)}-v-star.png"
+            draw_v_star(env_id, picture)
+            lines += [f"![V* of {env_id} with every optimal action]({picture})", ""]
+            lines += [
+                "The same V* as a picture (`baselines.plots.exact_values_figure`; "
+                "`rlbasics compare` draws it beside what a learner learned).",
+                "",
+            ]
+        else:
+            lines += ["(No picture: its states are not cells of a map.)", ""]
     if hasattr(env, "system"):  # the LQ system: the Riccati optimum of its horizon
         from rl_envs.solvers import lq_solve
 
@@ -183,6 +195,15 @@ def page(env_id: str) -> str:
         lines += ["All of them: [What the tests pin](../tests-pin.md).", ""]
     env.close()
     return "\n".join(lines)
+
+
+def draw_v_star(env_id: str, name: str) -> None:
+    """The exact V* picture of ``env_id`` into the build, next to its page."""
+    from baselines.plots import exact_values_figure
+    from baselines.truth import truth_for
+
+    with mkdocs_gen_files.open(f"envs/{name}", "wb") as f:
+        exact_values_figure(truth_for(gym.make(env_id)), f)
 
 
 def slug(env_id: str) -> str:

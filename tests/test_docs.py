@@ -60,6 +60,10 @@ def test_site_builds_strict_with_a_page_per_env(tmp_path: Path) -> None:
         assert env_id in page
         assert "Action Space" in page, f"{env_id}: its docstring's sections are not on its page"
     grid = (site / "envs" / "gridworld" / "index.html").read_text(encoding="utf-8")
+    for name in ("gridworld", "robotroom", "cliffroom", "recyclingrobot", "threestatemdp"):
+        picture = site / "envs" / f"{name}-v-star.png"  # the exact V* picture of its page
+        assert picture.read_bytes().startswith(b"\x89PNG"), f"{name}: no V* picture"
+        assert f"{name}-v-star.png" in (site / "envs" / name / "index.html").read_text()
     assert "24.419" in grid  # v*(A), from `rlbasics solve`
     assert "-51.5026" in (site / "envs" / "linearquadratic" / "index.html").read_text()  # J*
     assert "1.5388" in (site / "envs" / "karmedbandit" / "index.html").read_text()

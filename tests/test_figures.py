@@ -58,6 +58,23 @@ def test_gridworld_marks_a_and_b_and_shares_one_labelled_scale(tmp_path, figures
     assert len(bars) == 1 and bars[0].get_ylabel().startswith("value: V* (exact), V̂ (learned)")
 
 
+def test_exact_values_figure_is_the_v_star_panel_alone(tmp_path, figures):
+    """The env pages' picture: V* with every optimal action, its own scale and γ named;
+    Géron's s1 (V* = 0 under γ = 0.9, reached as -0.0) prints as 0.00."""
+    truth = truth_for(gym.make("RLBasics/GridWorld-v0"))
+    plots.exact_values_figure(truth, tmp_path / "v.png")
+    fig = figures[-1]
+    (heat,) = [ax for ax in fig.axes if ax.images]
+    assert heat.images[0].get_clim() == (truth.solution.V.min(), truth.solution.V.max())
+    assert "↑→↓←\n24.42" in _texts(fig)  # A: all four actions tie
+    (bar,) = [ax for ax in fig.axes if not ax.images]
+    assert bar.get_ylabel() == "V* (exact, γ = 0.9)"
+    truth = truth_for(gym.make("RLBasics/ThreeStateMDP-v0"))
+    plots.exact_values_figure(truth, tmp_path / "v.png")
+    shown = _texts(figures[-1])
+    assert "s1: a0\n0.00" in shown and not any("-0.00" in s for s in shown)
+
+
 def test_robot_room_shows_exits_as_their_reward_and_marks_start_and_wall(tmp_path, figures):
     fig, *_ = _values("RLBasics/RobotRoom-v0", tmp_path, figures)
     texts = _texts(fig)
@@ -115,13 +132,44 @@ def test_curve_has_score_agreement_and_labelled_errors_on_their_own_axes(tmp_pat
 
 
 def _assert_legends_outside(fig) -> None:
-    """Every legend lies right of its axes (covers no curve)."""
+    """Every legend lies outside every axes of the figure (covers no curve)."""
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
-    for ax in fig.axes:
-        legend = ax.get_legend()
-        if legend is not None:
-            assert legend.get_window_extent(renderer).x0 >= ax.get_window_extent(renderer).x1
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert legends, "no legend drawn"
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            assert not box.overlaps(ax.get_window_extent(renderer)), legend.get_texts()[0]
+
+
+def test_the_overlap_check_sees_a_legend_inside(tmp_path):
+    fig, ax = plots.plt.subplots()
+    ax.plot([0, 1], [0, 1], label="a curve")
+    ax.legend()
+    with pytest.raises(AssertionError):
+        _assert_legends_outside(fig)
+    plots.plt.close(fig)
+
+
+@pytest.mark.slow
+def test_lq_control_bandit_online_and_error_curves_legends_sit_outside(tmp_path, figures):
+    from baselines.geron import error_curves
+
+    result = compare("RLBasics/LinearQuadratic-v0", algo="ppo", timesteps=2000, seed=0)
+    plots.control_figure(result, tmp_path / "control.png")
+    top, bottom = figures[-1].axes
+    assert (top.get_ylabel(), bottom.get_ylabel()) == ("u(x)", "u(x) − u*(x)")
+    a = result.judgement.arrays
+    (gap,) = [line for line in bottom.lines if line.get_label().endswith("u(x) − u*(x)")]
+    np.testing.assert_allclose(gap.get_ydata(), np.asarray(a["u"]) - a["u_star"], atol=1e-12)
+    _assert_legends_outside(figures[-1])
+    result = compare("RLBasics/KArmedBandit-v0", algo="dqn", timesteps=100, tasks=2, seed=0)
+    plots.bandit_online_figure(result, tmp_path / "online.png")
+    _assert_legends_outside(figures[-1])
+    data = error_curves(sweeps=5, steps=500, dqn=False, points=5)
+    plots.error_curves_figure(data, tmp_path / "errors.png")
+    _assert_legends_outside(figures[-1])
 
 
 def test_bandit_legends_sit_outside_and_figure_2_6_ticks_are_fractions(tmp_path, figures):
@@ -210,3 +258,15 @@ def test_sweep_figures_give_a_group_one_colour_everywhere_and_the_legend_room(tm
     assert line.get_color() == next(iter(colour["sarsa"]))  # as in curves.png
     assert ax.get_legend() is None and len(figures[-1].legends) == 1
     assert ax.get_title() == "E1\nn = 4 runs each"
+
+
+def test_a_run_on_a_students_map_is_named_on_its_figures(tmp_path, figures):
+    kwargs = {"desc": ["S..R", ".#.R", "...G"], "red_reward": -5}
+    compare("RLBasics/CliffRoom-v0", algo="q-learning", timesteps=500, env_kwargs=kwargs,
+            out=tmp_path / "run")  # fmt: skip
+    values, curve = figures
+    shown = "RLBasics/CliffRoom-v0 (desc=['S..R', '.#.R', '...G'], red_reward=-5)  q-learning"
+    assert values._suptitle.get_text().startswith(shown)
+    assert curve.axes[0].get_title().startswith(shown)
+    compare("RLBasics/CliffRoom-v0", algo="q-learning", timesteps=500, out=tmp_path / "shipped")
+    assert figures[-1].axes[0].get_title() == "RLBasics/CliffRoom-v0  q-learning  seed 0"

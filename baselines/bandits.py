@@ -485,7 +485,7 @@ FIGURES: dict[str, FigureSpec] = {
     ),
     "2.6": FigureSpec(
         "2.6",
-        "parameter study: average reward over the first 1000 steps",
+        "parameter study: average reward over the first {steps} steps",
         panels=("overall_average_reward",),
         sweeps={
             "ε-greedy (ε)": ("epsilon-greedy", {}, "epsilon", tuple(range(-7, -1))),
@@ -516,6 +516,14 @@ class FigureData:
     results: dict[str, TestbedResult]  # 2.2-2.5: by curve label
     sweeps: dict[str, list[tuple[float, TestbedResult]]]  # 2.6: family -> (value, result)
     best_average_reward: float
+    steps: int = 1000  # per run
+
+    @property
+    def title(self) -> str:
+        """``Sutton & Barto Figure N: ...``, with the number of steps actually run."""
+        return f"Sutton & Barto Figure {self.spec.number}: " + self.spec.title.format(
+            steps=self.steps
+        )
 
 
 def reproduce_figure(
@@ -557,7 +565,7 @@ def reproduce_figure(
             tick(1)
     env = {**_ENV_DEFAULTS, **spec.env}
     best = expected_max_reward(env["k"], env["q_mean"], env["q_std"])
-    return FigureData(spec, results, sweeps, best)
+    return FigureData(spec, results, sweeps, best, steps)
 
 
 def figure_table(data: FigureData) -> str:
@@ -566,7 +574,7 @@ def figure_table(data: FigureData) -> str:
     error from the runs' window means; for 2.6 the overall average reward at every swept
     value, ± one standard error from the runs' means."""
     lines = [
-        f"Sutton & Barto Figure {data.spec.number}: {data.spec.title}",
+        data.title,
         f"best possible average reward E[max_a q*(a)] = {data.best_average_reward:.4f} (exact)",
     ]
     for label, r in data.results.items():

@@ -383,7 +383,7 @@ def _print_lq(summaries: dict[str, dict[str, Any]]) -> None:
     )
     for label, m in summaries.items():
         if m["diverged_at"] is not None or not math.isfinite(m["J"]):
-            at = m["diverged_at"] or m["iterations"]
+            at = m["diverged_at"] if m["diverged_at"] is not None else m["iterations"]
             print(f"  {label:44s} diverged at update {at}")
             continue
         k = m["iterations_to_1pct"]

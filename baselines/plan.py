@@ -89,6 +89,13 @@ def plan_run(
     env_kwargs = check_env_kwargs(env_kwargs)
     if gamma is not None:
         gamma = check_gamma(gamma)
+        made = env_kwargs.get("gamma")
+        if isinstance(made, int | float) and not isinstance(made, bool) and made != gamma:
+            raise ValueError(
+                f"gamma={gamma!r} and env_kwargs gamma={made!r} disagree: give the discount "
+                "once (env_kwargs gamma makes the env's own discount, which the learner is "
+                "then judged under; gamma= / --gamma judges a shipped env under another)"
+            )
     from baselines.config import load_hyperparams  # PyYAML: only when a run is planned
 
     yaml_file = isinstance(hyperparams, str | os.PathLike) and hyperparams != "defaults"

@@ -342,7 +342,7 @@ def bandit_figure(data: FigureData, path: Path) -> None:
             ax.axhline(best, color="k", lw=0.8, ls="--", label=f"E[max q*] = {best:.4f} (exact)")
         ax.set_ylabel(_PANEL_LABELS[panel])
         _outside_legend(ax)
-    axes[0].set_title(f"Sutton & Barto Figure {spec.number}: {spec.title}", fontsize=9)
+    axes[0].set_title(data.title, fontsize=9)
     _save_figure(fig, path)
 
 

@@ -206,6 +206,12 @@ def cmd_envs(args: argparse.Namespace) -> int:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    made = dict(args.kwarg).get("gamma")
+    if args.gamma is not None and made is not None and made != args.gamma:
+        raise SystemExit(
+            f"rlbasics: --gamma {args.gamma} and -k gamma={made} disagree: give the discount "
+            "once (-k gamma makes the env's own; --gamma solves a shipped env under another)"
+        )
     env = _make(args.env_id, dict(args.kwarg), args.gamma)
     gamma = env.gamma if args.gamma is None else args.gamma
     solver = value_iteration if args.method == "vi" else policy_iteration

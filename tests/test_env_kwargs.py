@@ -69,6 +69,23 @@ def test_a_bad_env_kwarg_is_refused_before_training_naming_it(kwargs, message):
         plan_run(ROOM, algo="q-learning", env_kwargs=kwargs)
 
 
+def test_the_discount_is_given_once():
+    """env_kwargs gamma makes the env's own discount, which the run is judged under; gamma=
+    judges under another. Both, disagreeing, are refused; agreeing, accepted."""
+    made = plan_run(ROOM, algo="q-learning", env_kwargs={"gamma": 0.9})
+    assert made.gamma is None and made.env_kwargs == {"gamma": 0.9}
+    assert plan_run(ROOM, algo="q-learning", gamma=0.9, env_kwargs={"gamma": 0.9}).gamma == 0.9
+    with pytest.raises(ValueError, match=r"^gamma=0.5 and env_kwargs gamma=0.9 disagree"):
+        plan_run(ROOM, algo="q-learning", gamma=0.5, env_kwargs={"gamma": 0.9})
+    result = compare(ROOM, algo="q-learning", timesteps=100, env_kwargs={"gamma": 0.9})
+    assert result.metrics["return_optimal"] == pytest.approx(
+        _optimal_return(ROOM, {"gamma": 0.9}), abs=1e-9
+    )
+    assert abs(_optimal_return(ROOM, {"gamma": 0.9}) - _optimal_return(ROOM, {})) > 0.05
+    with pytest.raises(SystemExit, match=r"--gamma 0.5 and -k gamma=0.9 disagree"):
+        main(["solve", ROOM, "-k", "gamma=0.9", "--gamma", "0.5"])
+
+
 def test_a_bandit_draws_its_own_tasks():
     with pytest.raises(ValueError, match=r"^env_kwargs: q_star is compare's own on a bandit"):
         plan_run("RLBasics/KArmedBandit-v0", algo="ppo", env_kwargs={"q_star": [0.0] * 10})

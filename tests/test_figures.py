@@ -179,6 +179,7 @@ def test_bandit_legends_sit_outside_and_figure_2_6_ticks_are_fractions(tmp_path,
     _assert_legends_outside(figures[-1])
     plots.bandit_figure(reproduce_figure("2.6", runs=3, steps=10), tmp_path / "2.6.png")
     (ax,) = figures[-1].axes
+    assert ax.get_title().endswith("average reward over the first 10 steps")  # the steps run
     labels = [t.get_text() for t in ax.get_xticklabels()]
     assert labels == ["1/128", "1/64", "1/32", "1/16", "1/8", "1/4", "1/2", "1", "2", "4"]
     assert list(ax.get_xticks()) == [2.0**e for e in range(-7, 3)]

@@ -65,6 +65,7 @@ nav:
       - Sweeps and reports: guides/sweeps.md
       - Large rooms: guides/large-rooms.md
       - Vector envs: guides/vector-envs.md
+      - Using the ids from other libraries: guides/other-libraries.md
   - Glossary: glossary.md
   - API reference:
       - rl_envs: api/rl_envs.md

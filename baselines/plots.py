@@ -48,14 +48,18 @@ _MARKERS = {
 _EXIT_REWARDS = {"RobotRoomEnv": {"+": "goal_reward", "-": "pit_reward"}}
 
 
+def env_title(env_id: str, env_kwargs: dict | None = None) -> str:
+    """``ENV_ID``, with the env keyword arguments it was made with (a student's map is named
+    on its figures; a long value is cut at 40 characters)."""
+    if not env_kwargs:
+        return env_id
+    shown = [f"{k}={v!r}" for k, v in env_kwargs.items()]
+    return f"{env_id} (" + ", ".join(s if len(s) <= 40 else s[:39] + "…" for s in shown) + ")"
+
+
 def run_title(result: Comparison) -> str:
-    """``ENV_ID  ALGO  seed N``, with the env keyword arguments the run was made with (a
-    student's map is named on its figures; a long value is cut at 40 characters)."""
-    made = ""
-    if result.env_kwargs:
-        shown = [f"{k}={v!r}" for k, v in result.env_kwargs.items()]
-        made = " (" + ", ".join(s if len(s) <= 40 else s[:39] + "…" for s in shown) + ")"
-    return f"{result.env_id}{made}  {result.algo}  seed {result.seed}"
+    """``ENV_ID (KWARGS)  ALGO  seed N`` (:func:`env_title`)."""
+    return f"{env_title(result.env_id, result.env_kwargs)}  {result.algo}  seed {result.seed}"
 
 
 def _env_kwarg(env, name: str) -> float:
@@ -457,7 +461,8 @@ def error_curves_figure(data: ErrorCurves, path: Path) -> None:
         ax.set_ylabel("max |Q̂ − q*|")
         ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
         _legend_below(ax)
-    fig.suptitle(f"{data.env_id}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
+    title = env_title(data.env_id, data.env_kwargs)
+    fig.suptitle(f"{title}  γ = {data.gamma}  (after Géron, Figure 18-9)", fontsize=9)
     _save_figure(fig, path)
 
 

@@ -271,3 +271,9 @@ def test_a_run_on_a_students_map_is_named_on_its_figures(tmp_path, figures):
     assert curve.axes[0].get_title().startswith(shown)
     compare("RLBasics/CliffRoom-v0", algo="q-learning", timesteps=500, out=tmp_path / "shipped")
     assert figures[-1].axes[0].get_title() == "RLBasics/CliffRoom-v0  q-learning  seed 0"
+    from baselines.geron import error_curves
+
+    data = error_curves("RLBasics/CliffRoom-v0", sweeps=3, steps=200, dqn=False, points=3,
+                        env_kwargs=kwargs)  # fmt: skip
+    plots.error_curves_figure(data, tmp_path / "errors.png")
+    assert figures[-1]._suptitle.get_text().startswith(shown.removesuffix("  q-learning"))

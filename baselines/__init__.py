@@ -21,10 +21,35 @@ below them all and never imports this package — tests/test_layers.py holds bot
 
 from __future__ import annotations
 
+import warnings
+from importlib import metadata
+from pathlib import Path
 from typing import Any
 
-from baselines.compare import ALGOS, REQUIRED_KEYS, Comparison, compare
-from baselines.truth import Judgement, Learned, TabularTruth, greedy_actions, judge
+
+def _other_baselines() -> str | None:
+    """Where another installed distribution named ``baselines`` (OpenAI's) lives, or None.
+    Both are the top-level package ``baselines``: whichever comes first on ``sys.path`` is
+    imported and the other is hidden."""
+    try:
+        other = metadata.distribution("baselines")
+    except metadata.PackageNotFoundError:
+        return None
+    return f"baselines {other.version} at {other.locate_file('')}"
+
+
+_other = _other_baselines()
+if _other is not None:
+    warnings.warn(
+        f"another package named 'baselines' is installed ({_other}); 'import baselines' "
+        f"gets RLBasics' learners from {Path(__file__).parent} in this process and hides it. "
+        "Use separate virtualenvs, or `pip uninstall baselines` if you do not need it",
+        UserWarning,
+        stacklevel=2,
+    )
+
+from baselines.compare import ALGOS, REQUIRED_KEYS, Comparison, compare  # noqa: E402
+from baselines.truth import Judgement, Learned, TabularTruth, greedy_actions, judge  # noqa: E402
 
 __all__ = [
     "ALGOS",

@@ -24,7 +24,7 @@ import sys
 import textwrap
 import time
 from collections.abc import Callable, Sequence
-from importlib.metadata import entry_points
+from importlib.metadata import PackageNotFoundError, distribution, entry_points
 from typing import Any
 
 import gymnasium as gym
@@ -326,9 +326,25 @@ def _add_entry_point_commands(sub: argparse._SubParsersAction) -> list[str]:
         except Exception as exc:  # another package's code: name it, do not crash
             failures.append(
                 f"the {COMMANDS_GROUP} entry point {ep.name} = {ep.value} failed: "
-                f"{type(exc).__name__}: {error_line(exc)}"
+                f"{type(exc).__name__}: {error_line(exc)}{_shadowed_hint(ep.value)}"
             )
     return failures
+
+
+def _shadowed_hint(value: str) -> str:
+    """Why an entry point into RLBasics' ``baselines`` package may not import: another
+    installed distribution of that name (OpenAI's ``baselines``) comes first on sys.path."""
+    if not value.startswith("baselines"):
+        return ""
+    try:
+        other = distribution("baselines")
+    except PackageNotFoundError:
+        return ""
+    return (
+        f" (another package named 'baselines' is installed: baselines {other.version} at "
+        f"{other.locate_file('')}, and hides RLBasics' learners; use a separate virtualenv, "
+        "or `pip uninstall baselines`)"
+    )
 
 
 def _build() -> tuple[argparse.ArgumentParser, argparse._SubParsersAction, list[str]]:

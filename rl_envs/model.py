@@ -8,6 +8,7 @@ and every exact solver in :mod:`rl_envs.solvers` reads one. Letters used through
 from __future__ import annotations
 
 import dataclasses
+import gc
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
@@ -16,7 +17,7 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_int, check_real
+from rl_envs.checks import check_int, check_real, check_size
 
 #: Rows of ``P`` must sum to one within this tolerance.
 ROW_SUM_ATOL = 1e-9
@@ -24,6 +25,13 @@ ROW_SUM_ATOL = 1e-9
 #: together take at most this many bytes (a 4-action room of up to 256 cells), and a
 #: sparse one otherwise: a dense sweep costs S²·A, a sparse one the number of transitions.
 DENSE_AUTO_BYTES = 4 * 2**20
+#: :meth:`TabularModel.to_toy_text` refuses, before building anything, a table it estimates
+#: to take more than this many bytes of Python objects (:func:`toy_text_bytes`; 2 GiB: the
+#: table of a 10^6-cell room, 4·10^6 transitions, takes about 1 GiB and is built).
+MAX_TOY_TEXT_BYTES = 2 * 2**30
+#: :meth:`TabularModel.from_toy_text` refuses to build dense ``(S, A, S)`` arrays ``P`` and
+#: ``R`` larger than this together (1 GiB); ``sparse=True`` builds such a table sparse.
+MAX_DENSE_BYTES = 2**30
 
 Sparse = scipy.sparse.csr_array
 _T = TypeVar("_T")
@@ -621,6 +629,95 @@ class TabularModel:
             self, P=self.P.toarray().reshape(S, A, S), R=self.R.toarray().reshape(S, A, S)
         )
 
+    # ------------------------------------------------------------------ other libraries' forms
+    def to_toy_text(
+        self, *, max_bytes: int | None = MAX_TOY_TEXT_BYTES
+    ) -> dict[int, dict[int, list[tuple[float, int, float, bool]]]]:
+        """The model as gymnasium toy_text's ``P`` table, the inverse of :meth:`from_toy_text`:
+        ``P[s][a] = [(prob, next_state, reward, terminated), ...]``.
+
+        A row lists the successors with ``P[s, a, t] > 0`` in ascending ``t``, with
+        ``reward = R[s, a, t]`` and ``terminated = terminal[t]``. A terminal state's rows are
+        gymnasium's absorbing ``[(1.0, s, 0.0, True)]``. Every entry is a plain Python
+        ``float``, ``int`` or ``bool`` (``json.dumps`` writes the table as it is; a JSON
+        object's keys become strings). Toy_text tables have no action masks: an action
+        outside ``action_mask[s]`` gets its row all the same, which is what the env does
+        when an agent takes it (so a planner over the table, such as bettermdptools'
+        ``Planner(P)``, maximises over every action, and its values can differ from the
+        solvers' where an unavailable action pays more than the available ones).
+
+        The table takes about :func:`toy_text_bytes` of memory (equal probabilities and
+        rewards share one ``float`` object); above ``max_bytes`` (default
+        :data:`MAX_TOY_TEXT_BYTES`; ``None``: no bound) it is refused before anything is
+        built. A sparse model is read row by row from its CSR arrays, never densified.
+        """
+        S, A = self.n_states, self.n_actions
+        check_size(
+            f"the toy_text table of {S:,} states, {A} actions and {self.nnz:,} transitions",
+            toy_text_bytes(S, A, self.nnz),
+            max_bytes,
+            way_past="pass a larger max_bytes= (or max_bytes=None for no bound), or read the "
+            "model's arrays (transitions()) instead of a table of Python objects",
+        )
+        paused = gc.isenabled()
+        gc.disable()  # millions of new tuples: the cycle collector would rescan them all
+        try:
+            return self._toy_text_table()
+        finally:
+            if paused:
+                gc.enable()
+
+    def _toy_text_table(self) -> dict[int, dict[int, list[tuple[float, int, float, bool]]]]:
+        S, A = self.n_states, self.n_actions
+        indptr, nxt, prob, rew = self._flat  # type: ignore[attr-defined]
+        states = list(range(S))  # one int object per state, shared by every entry naming it
+        done = [bool(x) for x in self.terminal.tolist()]
+        succ = list(map(states.__getitem__, nxt.tolist()))
+        entries = list(
+            zip(
+                _shared_floats(prob),
+                succ,
+                _shared_floats(rew),
+                map(done.__getitem__, succ),
+                strict=True,
+            )
+        )
+        del succ
+        ptr = indptr.tolist()
+        table: dict[int, dict[int, list[tuple[float, int, float, bool]]]] = {}
+        row = 0
+        for s in states:
+            if done[s]:
+                stay = (1.0, s, 0.0, True)
+                table[s] = {a: [stay] for a in range(A)}
+                row += A
+                continue
+            table[s] = {a: entries[ptr[row + a] : ptr[row + a + 1]] for a in range(A)}
+            row += A
+        return table
+
+    def to_mdptoolbox(self) -> tuple[NDArray[np.float64] | tuple[Any, ...], NDArray[np.float64]]:
+        """``(P, R)`` as pymdptoolbox's ``mdptoolbox.mdp`` solvers take them.
+
+        ``P[a]`` is the ``(S, S)`` transition matrix of action ``a``: an ``(A, S, S)`` array
+        for a dense model, a tuple of ``A`` ``scipy.sparse.csr_matrix`` for a sparse one
+        (pymdptoolbox's "list of matrices" form; nothing is densified). ``R`` is the
+        ``(S, A)`` expected reward :attr:`reward`, ``r(s, a) = Σ_t P[s, a, t] R[s, a, t]``.
+        Both are new, writable arrays. pymdptoolbox knows no action masks: every action is
+        open to it (see :meth:`to_toy_text`). Terminal states are absorbing and pay nothing,
+        so its discounted solvers value them 0, as the model does.
+        """
+        S, A = self.n_states, self.n_actions
+        R = np.array(self.reward, dtype=np.float64)
+        if not self.is_sparse:
+            return np.ascontiguousarray(np.asarray(self.P).transpose(1, 0, 2)), R
+        P = self.P
+        per_action = tuple(
+            scipy.sparse.csr_matrix(P[np.arange(S) * A + a])
+            for a in range(A)  # rows s·A + a
+        )
+        return per_action, R
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, TabularModel):
             return NotImplemented
@@ -873,12 +970,14 @@ class TabularModel:
         return cls(P=P, R=R, **kwargs)
 
     @classmethod
-    def from_toy_text(cls, env: Any) -> TabularModel:
+    def from_toy_text(cls, env: Any, *, sparse: bool | None = False) -> TabularModel:
         """Build the exact model of a gymnasium toy_text env from its ``P`` dictionary.
 
         ``env`` is an environment (wrapped or not) whose unwrapped instance has gymnasium's
         ``P[s][a] = [(prob, next_state, reward, terminated), ...]`` table, as
-        ``FrozenLake-v1``, ``CliffWalking-v1`` and ``Taxi-v3`` do. Duplicate entries for the
+        ``FrozenLake-v1``, ``CliffWalking-v1``, ``CliffWalkingSlippery-v1`` and ``Taxi-v4``
+        (``Taxi-v3`` before gymnasium 1.3) do, and as every RLBasics tabular env does too
+        (:meth:`to_toy_text` is the inverse). Duplicate entries for the
         same successor (FrozenLake lists a slip into a wall once per direction) are merged:
         their probabilities add, and their rewards are averaged by probability.
 
@@ -888,7 +987,14 @@ class TabularModel:
         lets a "delivered" state be entered by a move, without terminating, from states
         after delivery that no episode reaches; in this model that entry terminates too, so
         only those unreachable states' values differ from a per-transition reading. The
-        start distribution is ``env.unwrapped.initial_state_distrib`` when present.
+        start distribution is ``env.unwrapped.initial_state_distrib`` when present, else
+        uniform over the states. A table has no action masks: every action is available.
+
+        ``sparse=False`` (the default) stores ``P`` and ``R`` dense, ``(S, A, S)``, and refuses
+        a table whose dense arrays would take more than :data:`MAX_DENSE_BYTES`;
+        ``sparse=True`` stores them sparse, and ``None`` chooses as
+        :meth:`from_transitions` does (sparse above :data:`DENSE_AUTO_BYTES`). No
+        ``(S, A, S)`` array is made for a sparse model.
         """
         base = getattr(env, "unwrapped", env)
         table: Mapping[int, Mapping[int, list]] = getattr(base, "P", None)  # type: ignore[assignment]
@@ -896,8 +1002,17 @@ class TabularModel:
             raise TypeError(
                 f"env must be a gymnasium toy_text env with a dict P[s][a]; got {type(base)!r}"
             )
+        if sparse not in (True, False, None):
+            raise ValueError(f"sparse must be True, False or None, got {sparse!r}")
         S = base.observation_space.n
         A = base.action_space.n
+        if sparse is False:
+            check_size(
+                f"a dense model of {S:,} states and {A} actions",
+                2 * S * A * S * 8,
+                MAX_DENSE_BYTES,
+                way_past="pass sparse=True (or sparse=None) to build it sparse",
+            )
         entries = [
             (s, a, float(p), int(t), float(r), bool(done))
             for s, row in table.items()
@@ -905,21 +1020,48 @@ class TabularModel:
             for p, t, r, done in outcomes
         ]
         s_, a_, p_, t_, r_, d_ = (np.array(col) for col in zip(*entries, strict=True))
-        P = np.zeros((S, A, S))
-        mass = np.zeros((S, A, S))
-        np.add.at(P, (s_, a_, t_), p_)
-        np.add.at(mass, (s_, a_, t_), p_ * r_)
-        R = np.divide(mass, P, out=np.zeros_like(P), where=P > 0)
+        del entries
         terminal = np.zeros(S, bool)
         terminal[t_[d_ & (p_ > 0)]] = True
-        # the tables also describe moves out of terminal cells, which no episode reaches
-        P[terminal] = 0.0
-        P[terminal, :, terminal] = 1.0
-        R[terminal] = 0.0
+        # the tables also describe moves out of terminal cells, which no episode reaches:
+        # those rows become the absorbing, reward-free self-loops of the model
+        live = ~terminal[s_]
+        ends = np.flatnonzero(terminal)
+        end_s = np.repeat(ends, A)
+        end_a = np.tile(np.arange(A), ends.size)
         initial = getattr(base, "initial_state_distrib", None)
         if initial is None:
             initial = np.full(S, 1.0 / S)
-        return cls(P=P, R=R, terminal=terminal, initial=initial)
+        return cls.from_transitions(
+            S,
+            A,
+            np.r_[s_[live], end_s].astype(np.int64),
+            np.r_[a_[live], end_a].astype(np.int64),
+            np.r_[t_[live], end_s].astype(np.int64),
+            np.r_[p_[live], np.ones(end_s.size)],
+            np.r_[r_[live], np.zeros(end_s.size)],
+            terminal=terminal,
+            initial=initial,
+            sparse=sparse,
+        )
+
+
+def toy_text_bytes(n_states: int, n_actions: int, n_transitions: int) -> int:
+    """An upper bound on the bytes of :meth:`TabularModel.to_toy_text`'s table (CPython
+    3.10-3.13, 64-bit): per transition a 4-tuple (72) and its list slot (8); per pair a list
+    (56) and its place in the state's dict (about 60); per state an int (32), its dict's
+    table (about 100) and its place in the outer dict (about 50); and the transient Python
+    lists of the CSR arrays the build reads (about 90 per transition)."""
+    return n_transitions * 170 + n_states * n_actions * 120 + n_states * 200
+
+
+def _shared_floats(x: NDArray[np.float64]) -> list[float]:
+    """``x`` as a list of Python floats in which equal values (to the bit: 0.0 and -0.0 stay
+    apart) are one object: a table of many transitions holds few distinct numbers."""
+    bits = np.ascontiguousarray(x, dtype=np.float64).view(np.int64)
+    values, inverse = np.unique(bits, return_inverse=True)
+    shared = values.view(np.float64).tolist()
+    return list(map(shared.__getitem__, inverse.ravel().tolist()))
 
 
 def _successor_table(

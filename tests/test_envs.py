@@ -115,7 +115,7 @@ def test_pickled_env_continues_identically(env_id):
 @pytest.mark.parametrize("env_id", IDS)
 def test_every_render_mode(env_id):
     modes = gym.make(env_id).metadata["render_modes"]
-    assert set(modes) == {"ansi", "rgb_array"}
+    assert set(modes) == {"ansi", "rgb_array", "human"}
     ansi = gym.make(env_id, render_mode="ansi")
     ansi.reset(seed=0)
     text = ansi.render()

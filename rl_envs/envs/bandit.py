@@ -11,7 +11,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.checks import check_int, check_real
-from rl_envs.envs.base import check_action, check_options, check_render_mode, check_reward
+from rl_envs.envs.base import check_action, check_options, check_render_mode, check_reward, show
 
 
 def _check_std(name: str, value: float) -> float:
@@ -59,8 +59,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
 
     ## Arguments
     ``k=10``, ``q_mean=0``, ``q_std=1``, ``reward_std=1``, ``steps=1000``, ``walk_std=0``,
-    ``q_star=None`` (a fixed task: k finite values), ``render_mode`` (``"ansi"`` or
-    ``"rgb_array"``).
+    ``q_star=None`` (a fixed task: k finite values), ``render_mode`` (``"ansi"``,
+    ``"rgb_array"`` or ``"human"``).
 
     ## References
     Sutton & Barto (2018), sections 2.1–2.3 (the 10-armed testbed, Figure 2.1) and
@@ -71,7 +71,10 @@ class KArmedBanditEnv(gym.Env[int, int]):
     * v0: initial version.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 4,
+    }
     source: ClassVar[str] = "Sutton & Barto (2018), sections 2.1-2.3, the 10-armed testbed"
     #: A bandit is a one-step problem: a pull's value is its own reward (learners use γ = 0).
     gamma: ClassVar[float] = 0.0
@@ -139,6 +142,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
         else:
             self._q = self._fixed.copy()
         self._t = 0
+        if self.render_mode == "human":
+            self.render()
         return 0, {}
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
@@ -150,6 +155,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
         if self.walk_std > 0:
             self._q = q + self.walk_std * self.np_random.standard_normal(self.k)
         self._t += 1
+        if self.render_mode == "human":
+            self.render()
         return 0, reward, False, self._t >= self.steps, info
 
     def render(self) -> str | NDArray[np.uint8] | None:
@@ -158,7 +165,8 @@ class KArmedBanditEnv(gym.Env[int, int]):
     def render_task(self, q_star: ArrayLike, pulls: int) -> str | NDArray[np.uint8] | None:
         """What :meth:`render` shows for the task ``q_star`` (``k`` values) after ``pulls``
         pulls: ``render()`` is ``render_task(self.q_star, pulls made)``; the vector env
-        draws each of its copies with it."""
+        draws each of its copies with it. ``"human"`` prints the ``"ansi"`` text to stdout and
+        returns None."""
         q = np.asarray(q_star, dtype=np.float64)
         if q.shape != (self.k,):
             raise ValueError(f"q_star must have shape ({self.k},), got {q.shape}")
@@ -167,9 +175,10 @@ class KArmedBanditEnv(gym.Env[int, int]):
             gym.logger.warn("render() called without a render_mode")
             return None
         best = int(np.argmax(q))
-        if self.render_mode == "ansi":
+        if self.render_mode in ("ansi", "human"):
             values = " ".join(f"{v:+.2f}" for v in q)
-            return f"pull {pulls}/{self.steps}  q*: {values}  best arm {best}\n"
+            text = f"pull {pulls}/{self.steps}  q*: {values}  best arm {best}\n"
+            return show(text) if self.render_mode == "human" else text
         # one bar per arm around a zero line; the best arm in green
         h, w = 64, 12
         img = np.full((h, w * self.k, 3), 255, dtype=np.uint8)

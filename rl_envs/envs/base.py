@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import bisect
 import operator
+import sys
 from collections.abc import Mapping
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -45,9 +47,20 @@ class TabularEnv(gym.Env[int, int]):
     ``reset(options={"state": s})`` starts in the non-terminal state ``s`` instead of
     sampling ``model.initial`` (the exploring starts of Monte Carlo ES; ``info["prob"]``
     is then 1). ``options`` must be None or a dict whose keys are in :attr:`reset_options`.
+
+    Render modes: ``"ansi"`` returns the text frame, ``"rgb_array"`` a picture, and
+    ``"human"`` prints the text frame to stdout on every ``reset`` and ``step`` (no window,
+    no pygame; ``render()`` prints it again and returns None).
+
+    :attr:`P` is the model as gymnasium toy_text's read-only ``P[s][a]`` table (what
+    bettermdptools' ``Planner(env.unwrapped.P)`` reads), and :attr:`initial_state_distrib`
+    its start distribution, so :meth:`TabularModel.from_toy_text` reads these envs as well.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 4,
+    }
     #: Textbook and lecture this env comes from (shown by ``rlbasics envs``).
     source: ClassVar[str] = ""
     #: One symbol per action, for policies printed as text.
@@ -85,6 +98,26 @@ class TabularEnv(gym.Env[int, int]):
         self._masked, self._masks = tables.masked, tables.action_mask  # read by every step
 
     @property
+    def P(self) -> Mapping[int, Mapping[int, tuple[tuple[float, int, float, bool], ...]]]:
+        """The model as gymnasium toy_text's table, ``P[s][a] = ((prob, next_state, reward,
+        terminated), ...)``: :meth:`TabularModel.to_toy_text` (same entries, same order), read-only
+        (mappings of tuples: assigning into it raises ``TypeError``).
+
+        Built on first access and kept with the model, so every env of one model shares one
+        table; a model whose table would pass
+        :data:`~rl_envs.model.MAX_TOY_TEXT_BYTES` raises the ValueError of
+        :meth:`~TabularModel.to_toy_text` (call ``model.to_toy_text(max_bytes=...)`` to build
+        it anyway). Actions outside the action mask have their rows too: see
+        :meth:`~TabularModel.to_toy_text`.
+        """
+        return self.model.derived("_toy_text_P", _read_only_table)
+
+    @property
+    def initial_state_distrib(self) -> NDArray[np.float64]:
+        """The start distribution ``model.initial`` (read-only), under toy_text's name."""
+        return self.model.initial
+
+    @property
     def tables(self) -> SamplingTables:
         """What ``reset`` and ``step`` sample: ``SamplingTables.of(self.model)``, shared by
         every env (single or vector) of the same model."""
@@ -109,11 +142,15 @@ class TabularEnv(gym.Env[int, int]):
         start = self.start_state(options)
         if start is not None:  # exploring starts (Monte Carlo ES) begin anywhere
             self.s = start
-            return self.s, self._info(1.0)
-        tables = self._tables
-        i = int(np.searchsorted(tables.init_cdf, self.np_random.random(), side="right"))
-        self.s = int(tables.init_states[i])
-        return self.s, self._info(float(self.model.initial[self.s]))
+            prob = 1.0
+        else:
+            tables = self._tables
+            i = int(np.searchsorted(tables.init_cdf, self.np_random.random(), side="right"))
+            self.s = int(tables.init_states[i])
+            prob = float(self.model.initial[self.s])
+        if self.render_mode == "human":
+            self.render()
+        return self.s, self._info(prob)
 
     def start_state(self, options: dict[str, Any] | None) -> int | None:
         """The state ``reset(options=...)`` asks for (validated), or None to sample one."""
@@ -143,19 +180,36 @@ class TabularEnv(gym.Env[int, int]):
             t, r, p = int(tb.next_state[s, a, k]), float(tb.reward[s, a, k]), tb.prob[s, a, k]
             terminated = bool(tb.terminal[t])
         self.s = t
+        if self.render_mode == "human":
+            self.render()
         return t, r, terminated, False, self._info(float(p))
 
     def render(self) -> str | NDArray[np.uint8] | None:
+        """The current frame: text (``"ansi"``), a picture (``"rgb_array"``), or the text
+        printed to stdout and None (``"human"``)."""
         if self.render_mode is None:
             gym.logger.warn(
-                "render() called without a render_mode; pass render_mode='ansi' or "
-                "'rgb_array' to gymnasium.make."
+                "render() called without a render_mode; pass render_mode='ansi', "
+                "'rgb_array' or 'human' to gymnasium.make."
             )
             return None
-        if self.layout is None:
-            raise NotImplementedError(f"{type(self).__name__} must implement render()")
         if self.render_mode == "ansi":
-            return self.layout.render_ansi(self.s)
+            return self.ansi_frame()
+        if self.render_mode == "human":
+            return show(self.ansi_frame())
+        return self.rgb_frame()
+
+    def ansi_frame(self) -> str:
+        """The text frame of the current state (what ``"ansi"`` returns and ``"human"``
+        prints), whatever the render mode."""
+        if self.layout is None:
+            raise NotImplementedError(f"{type(self).__name__} must implement ansi_frame()")
+        return self.layout.render_ansi(self.s)
+
+    def rgb_frame(self) -> NDArray[np.uint8]:
+        """The ``rgb_array`` picture of the current state, whatever the render mode."""
+        if self.layout is None:
+            raise NotImplementedError(f"{type(self).__name__} must implement rgb_frame()")
         return self.layout.render_rgb(self.s, self.colors)
 
     # ------------------------------------------------------------------ extras
@@ -168,6 +222,25 @@ class TabularEnv(gym.Env[int, int]):
         if self.layout is None:
             raise TypeError(f"{type(self).__name__}'s states are not cells of a grid")
         return self.layout.to_grid(values)
+
+
+def show(frame: str) -> None:
+    """Print a text frame to stdout (the ``"human"`` render mode), flushed at once."""
+    sys.stdout.write(frame if frame.endswith("\n") else frame + "\n")
+    sys.stdout.flush()
+
+
+def _read_only_table(
+    model: TabularModel,
+) -> Mapping[int, Mapping[int, tuple[tuple[float, int, float, bool], ...]]]:
+    """``model.to_toy_text()`` as mappings of tuples that cannot be changed (each row list is
+    turned into a tuple in place, so the build holds one table, not two)."""
+    table: dict[int, Any] = model.to_toy_text()
+    for s, row in table.items():
+        for a, outcomes in row.items():
+            row[a] = tuple(outcomes)
+        table[s] = MappingProxyType(row)
+    return MappingProxyType(table)
 
 
 def check_render_mode(render_mode: str | None, metadata: dict[str, Any]) -> None:

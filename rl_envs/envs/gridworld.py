@@ -119,7 +119,7 @@ class GridWorldEnv(TabularEnv):
 
     ## Arguments
     ``desc``, ``a_reward=10``, ``b_reward=5``, ``off_grid_reward=-1``, ``gamma=0.9``,
-    ``render_mode`` (``"ansi"`` or ``"rgb_array"``), ``max_bytes`` (the largest build
+    ``render_mode`` (``"ansi"``, ``"rgb_array"`` or ``"human"``), ``max_bytes`` (the largest build
     allowed, see :func:`gridworld_model`).
 
     ## References

@@ -11,7 +11,7 @@ from gymnasium.error import InvalidAction
 from numpy.typing import ArrayLike, NDArray
 
 from rl_envs.checks import check_int
-from rl_envs.envs.base import check_options, check_render_mode
+from rl_envs.envs.base import check_options, check_render_mode, show
 from rl_envs.lq_system import LQSystem
 
 __all__ = ["LQSystem", "LinearQuadraticEnv"]  # LQSystem re-exported: it lives in rl_envs.lq_system
@@ -62,8 +62,8 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Arguments
     ``a=1.1``, ``b=1``, ``c=0.1``, ``sigma=0.1``, ``state_cost=10``, ``action_cost=1``,
     ``x0_mean=0``, ``x0_std=2``, ``horizon=50``, ``max_action=20``, ``render_mode``
-    (``"ansi"``, or ``"rgb_array"``: the state as a dot on the axis [−5, 5], the last
-    control as a bar).
+    (``"ansi"``; ``"human"``, the same text printed on every step; or ``"rgb_array"``: the
+    state as a dot on the axis [−5, 5], the last control as a bar).
 
     ## References
     TUM lecture 11 "Reinforcement Learning" (deck 001), sections 3.1 "Connection to
@@ -77,7 +77,10 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
       objective than J) to terminating it; the id kept v0 since no release had it.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 10,
+    }
     source: ClassVar[str] = "TUM lecture 11 (deck 001), section 3: the scalar LQ system"
     #: A finite-horizon task: returns are undiscounted sums over ``horizon`` steps.
     gamma: ClassVar[float] = 1.0
@@ -131,7 +134,10 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._x = float(self.system.initial_state(self.np_random))
         self._t = 0
         self._last_u = None
-        return self._obs(), {}
+        obs = self._obs()
+        if self.render_mode == "human":
+            self.render()
+        return obs, {}
 
     def step(
         self, action: ArrayLike
@@ -154,15 +160,19 @@ class LinearQuadraticEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._x = float(x)
         self._t += 1
         self._last_u = float(self.system.clip(u))
-        return self._obs(), float(reward), self._t >= self.horizon, False, {"t": self._t}
+        obs = self._obs()
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), self._t >= self.horizon, False, {"t": self._t}
 
     def render(self) -> str | NDArray[np.uint8] | None:
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode")
             return None
-        if self.render_mode == "ansi":
+        if self.render_mode in ("ansi", "human"):
             u = "-" if self._last_u is None else f"{self._last_u:+.3f}"
-            return f"t {self._t}/{self.horizon}  x {self._x:+.4f}  last u {u}\n"
+            text = f"t {self._t}/{self.horizon}  x {self._x:+.4f}  last u {u}\n"
+            return show(text) if self.render_mode == "human" else text
         h, w = 48, 256
         img = np.full((h, w, 3), 255, dtype=np.uint8)
         mid = w // 2

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 from rl_envs.envs.base import TabularEnv, check_range, check_reward
 from rl_envs.envs.grid import GridLayout
@@ -138,7 +137,5 @@ class RecyclingRobotEnv(TabularEnv):
             model, GridLayout.parse(["HL"], allowed="HL"), gamma=gamma, render_mode=render_mode
         )
 
-    def render(self) -> str | NDArray[np.uint8] | None:
-        if self.render_mode == "ansi":
-            return f"battery: {self.model.state_names[self.s]}\n"
-        return super().render()
+    def ansi_frame(self) -> str:
+        return f"battery: {self.model.state_names[self.s]}\n"

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import ClassVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 from rl_envs.envs.base import TabularEnv, check_reward
 from rl_envs.envs.grid import GridLayout
@@ -162,7 +161,5 @@ class ThreeStateMDPEnv(TabularEnv):
             model, GridLayout.parse(["012"], allowed="012"), gamma=gamma, render_mode=render_mode
         )
 
-    def render(self) -> str | NDArray[np.uint8] | None:
-        if self.render_mode == "ansi":
-            return f"state: s{self.s}\n"
-        return super().render()
+    def ansi_frame(self) -> str:
+        return f"state: s{self.s}\n"

@@ -256,7 +256,7 @@ class TicTacToeEnv(TabularEnv):
     ``opponent="random"`` (uniform over empty cells) or ``"epsilon-best"`` (a minimax-best
     reply, uniform among ties, except with probability ``epsilon``, default 0.1, a uniform
     random one); ``reward_win=1``, ``reward_draw=0``, ``reward_loss=0``; ``gamma=1``;
-    ``render_mode`` (``"ansi"`` or ``"rgb_array"``).
+    ``render_mode`` (``"ansi"``, ``"rgb_array"`` or ``"human"``).
 
     ## References
     Sutton & Barto, *Reinforcement Learning: An Introduction* (2nd ed., 2018), section 1.5
@@ -269,7 +269,10 @@ class TicTacToeEnv(TabularEnv):
     * v0: initial version.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 2}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["ansi", "rgb_array", "human"],
+        "render_fps": 2,
+    }
     source = "Sutton & Barto, section 1.5 (deck 003)"
     action_symbols = "012345678"
     reset_options = ("board", "state")
@@ -356,12 +359,11 @@ class TicTacToeEnv(TabularEnv):
             return s
         return super().start_state(options)
 
-    def render(self) -> str | NDArray[np.uint8] | None:
-        if self.render_mode == "ansi":
-            return board_text(int(self._codes[self.s]))
-        if self.render_mode == "rgb_array":
-            return _draw(self.board())
-        return super().render()
+    def ansi_frame(self) -> str:
+        return board_text(int(self._codes[self.s]))
+
+    def rgb_frame(self) -> NDArray[np.uint8]:
+        return _draw(self.board())
 
 
 def _draw(board: NDArray[np.int64], cell: int = 48) -> NDArray[np.uint8]:

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
-from rl_envs.checks import check_int, check_real, check_size
+from rl_envs.checks import check_choice, check_int, check_real, check_size
 
 #: Rows of ``P`` must sum to one within this tolerance.
 ROW_SUM_ATOL = 1e-9
@@ -1002,8 +1002,7 @@ class TabularModel:
             raise TypeError(
                 f"env must be a gymnasium toy_text env with a dict P[s][a]; got {type(base)!r}"
             )
-        if sparse not in (True, False, None):
-            raise ValueError(f"sparse must be True, False or None, got {sparse!r}")
+        sparse = check_choice("sparse", sparse, (True, False, None))
         S = base.observation_space.n
         A = base.action_space.n
         if sparse is False:

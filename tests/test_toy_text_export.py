@@ -165,6 +165,8 @@ def test_a_sparse_room_is_read_without_densifying():
     assert back == m
     with pytest.raises(ValueError, match="sparse=True"):  # a dense build is refused first
         TabularModel.from_toy_text(_table_env(table, m))
+    with pytest.raises(ValueError, match=r"sparse must be one of \[True, False, None\], got 1"):
+        TabularModel.from_toy_text(_table_env(table, m), sparse=1)
 
 
 def test_the_memory_estimate_bounds_the_table():

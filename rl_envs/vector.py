@@ -203,6 +203,13 @@ class _BatchedEnv(VectorEnv, abc.ABC):
             raise ValueError(
                 f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}"
             ) from None
+        modes = type(self).metadata["render_modes"]
+        if single.render_mode is not None and single.render_mode not in modes:
+            raise ValueError(
+                f"render_mode must be None or one of {modes} for {type(self).__name__}, got "
+                f"{single.render_mode!r} (render() returns one frame per copy: print the "
+                "'ansi' frames yourself)"
+            )
         self.num_envs = int(num_envs)
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.render_mode = single.render_mode

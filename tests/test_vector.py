@@ -104,6 +104,14 @@ def test_render_gives_one_frame_per_copy():
     assert gym.make_vec("RLBasics/GridWorld-v0", num_envs=2).render() is None
 
 
+@pytest.mark.parametrize("env_id", ["RLBasics/GridWorld-v0", "RLBasics/KArmedBandit-v0"])
+def test_the_human_mode_of_a_single_env_is_refused_by_the_vector_env(env_id):
+    """A single env prints its frame on each step in "human" mode; the vector env returns a
+    frame per copy from render() and prints nothing, so it refuses the mode."""
+    with pytest.raises(ValueError, match=r"^render_mode must be None or one of \['ansi', "):
+        gym.make_vec(env_id, num_envs=2, render_mode="human")
+
+
 @pytest.mark.parametrize(
     ("actions", "match"),
     [

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The truth layer (rl_envs: envs, model, solvers) on the OLDEST gymnasium pyproject.toml allows.
+# Builds .venv-oldest (the package alone, gymnasium==$OLDEST, pytest, hypothesis: no SB3, no
+# torch) and runs the TESTS below in it. Usage: bash scripts/test-oldest.sh [PYTEST ARGS]
+# tests/test_oldest_selection.py checks that TESTS is every test file importing nothing beyond
+# the package's own dependencies, and that OLDEST is pyproject's lower bound for gymnasium.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+OLDEST=1.1.0
+
+# Test files importing only the standard library, numpy, scipy, gymnasium, pytest, hypothesis,
+# rl_envs and each other (sorted; tests/test_oldest_selection.py names a missing one).
+TESTS=(
+    tests/test_bandit_env.py
+    tests/test_baselines_clash.py
+    tests/test_cliff_room_deck001.py
+    tests/test_geron_fig18_7_18_8.py
+    tests/test_gridworld_fig3_2_3_5.py
+    tests/test_ids_in_other_processes.py
+    tests/test_large_models.py
+    tests/test_layers_env.py
+    tests/test_model.py
+    tests/test_model_faults.py
+    tests/test_oldest_selection.py
+    tests/test_recycling_robot_ex3_3.py
+    tests/test_robot_room_aima_fig17.py
+    tests/test_sampler.py
+    tests/test_solvers.py
+    tests/test_solvers_layout.py
+    tests/test_sparse_model.py
+    tests/test_undiscounted.py
+)
+
+# Tests that name a toy-text id only newer gymnasium registers (CliffWalking-v1 since 1.2,
+# Taxi-v4 since 1.3); each line: node id, then "# needs ID" (checked under OLDEST: the id must
+# still be missing there, else the line is stale). Gone once tests/test_model.py picks the ids
+# it finds in gym.registry.
+DESELECT=(
+    "tests/test_model.py::test_from_toy_text_matches_an_independent_reference[CliffWalking-v1-0.9]" # needs CliffWalking-v1
+    "tests/test_model.py::test_from_toy_text_matches_an_independent_reference[Taxi-v4-0.9]" # needs Taxi-v4
+    "tests/test_model.py::test_cliff_walking_optimum_is_the_13_step_path" # needs CliffWalking-v1
+)
+
+start=$SECONDS
+[ -x .venv-oldest/bin/python ] || python3 -m venv .venv-oldest
+.venv-oldest/bin/python -m pip install --quiet --upgrade "pip>=24"
+.venv-oldest/bin/python -m pip install --quiet -c constraints.txt -e . \
+    "gymnasium==$OLDEST" "pytest>=8" "hypothesis>=6.100"
+.venv-oldest/bin/python -c "import gymnasium; print('.venv-oldest: gymnasium', gymnasium.__version__)"
+echo ".venv-oldest ready in $((SECONDS - start)) s"
+
+args=()
+for node in "${DESELECT[@]}"; do args+=(--deselect "$node"); done
+.venv-oldest/bin/python -m pytest "${TESTS[@]}" "${args[@]}" "$@"

@@ -1,4 +1,5 @@
-"""The learners' commands of ``rlbasics``: compare, bandit, figure, lq, sweep and report.
+"""The learners' commands of ``rlbasics``: compare, bandit, figure, lq, sweep, report and
+hyperparams.
 
 :func:`register` adds them to ``rlbasics``'s subcommands. ``rl_envs.cli`` finds it through
 the ``rlbasics.commands`` entry point in pyproject.toml, so the truth layer never imports
@@ -605,9 +606,72 @@ def _add_report(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_report)
 
 
+# -------------------------------------------------------------------------- hyperparams
+
+
+def _shipped_algos() -> list[str]:
+    """The learners with a shipped hyperparameter file, from the files there."""
+    from importlib import resources
+
+    folder = resources.files("baselines") / "hyperparams"
+    return sorted(p.name.removesuffix(".yml") for p in folder.iterdir() if p.name.endswith(".yml"))
+
+
+def cmd_hyperparams(args: argparse.Namespace) -> int:
+    shipped = _shipped_algos()
+    if args.algo not in shipped:
+        raise SystemExit(
+            f"rlbasics: no shipped hyperparameter file for algo {args.algo!r}; shipped: "
+            f"{', '.join(shipped)}"
+        )
+    with _needs_extra("hyperparams", "baselines"):  # PyYAML
+        import yaml
+
+        from baselines.config import hyperparams_file
+    path = hyperparams_file(args.algo)
+    if args.path:
+        print(path)
+        return 0
+    if args.env is None:
+        print(path.read_text(encoding="utf-8"), end="")
+        return 0
+    table = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    if args.env not in table:
+        raise SystemExit(
+            f"rlbasics: {path.name} has no entry for env {args.env!r}; it has: {', '.join(table)}"
+        )
+    print(yaml.safe_dump({args.env: table[args.env]}, sort_keys=False), end="")
+    return 0
+
+
+def _add_hyperparams(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "hyperparams", help="the shipped hyperparameters of a learner (an rl-zoo3 YAML file)"
+    )
+    p.add_argument("algo", help="a learner with a shipped file, e.g. dqn or ppo")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
+        "--path",
+        action="store_true",
+        help="print the file's path only (for rl-zoo3's -conf, or compare --hyperparams)",
+    )
+    which.add_argument(
+        "--env", default=None, metavar="ID", help="print this env's entry only, as YAML"
+    )
+    p.set_defaults(func=cmd_hyperparams)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add compare, bandit, figure, lq, sweep and report to ``rlbasics``'s subparsers
-    (the ``rlbasics.commands`` entry point ``learners``). Imports nothing: each command
-    imports its extra's modules when it runs."""
-    for add in (_add_compare, _add_bandit, _add_figure, _add_lq, _add_sweep, _add_report):
+    """Add compare, bandit, figure, lq, sweep, report and hyperparams to ``rlbasics``'s
+    subparsers (the ``rlbasics.commands`` entry point ``learners``). Imports nothing: each
+    command imports its extra's modules when it runs."""
+    for add in (
+        _add_compare,
+        _add_bandit,
+        _add_figure,
+        _add_lq,
+        _add_sweep,
+        _add_report,
+        _add_hyperparams,
+    ):
         add(subparsers)

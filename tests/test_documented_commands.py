@@ -177,6 +177,7 @@ RULES: dict[str, Rule] = {
     "lq": Rule(_tiny_lq, lambda argv: _get(argv, "--method") == "ppo", slow=True),
     "sweep": Rule(_tiny_sweep, lambda argv: "--dry-run" not in argv, slow=True),
     "report": Rule(_tiny_report, _never, slow=True),
+    "hyperparams": Rule(_same, _never, slow=False),
 }
 
 

@@ -31,6 +31,7 @@ LAYERS: dict[str, int] = {
     "rl_envs.registration": 4,
     "rl_envs": 5,
     "rl_envs.cli": 6,
+    "rl_envs.zoo": 6,
     # baselines: the learners, judged against the truth
     "baselines.files": 10,
     "baselines.algos": 10,

@@ -66,6 +66,8 @@ nav:
       - Large rooms: guides/large-rooms.md
       - Vector envs: guides/vector-envs.md
       - Using the ids from other libraries: guides/other-libraries.md
+      - Your own training loop: guides/own-training-loop.md
+      - rl-zoo3 scripts on these ids: guides/rl-zoo.md
   - Glossary: glossary.md
   - API reference:
       - rl_envs: api/rl_envs.md

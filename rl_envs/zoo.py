@@ -1,11 +1,12 @@
 """rl-zoo3's scripts on the RLBasics ids: ``python -m rl_envs.zoo SCRIPT [ARGS...]``.
 
-``python -m rl_zoo3.train --env RLBasics/GridWorld-v0`` fails with ``NamespaceNotFound``
+``python -m rl_zoo3.train --env RLBasics/GridWorld-v0`` fails (``ValueError: ... not found
+in gym registry``; ``enjoy`` and ``record_video``: ``KeyError: 'RLBasics/GridWorld-v0'``)
 unless something imports :mod:`rl_envs` first (``train`` and ``enjoy`` have
 ``--gym-packages rl_envs`` for that; ``record_video`` and ``record_training`` have no such
 flag). This module registers the ``RLBasics/`` ids, then runs ``rl_zoo3.SCRIPT`` in the same
 process, as ``python -m rl_zoo3.SCRIPT ARGS`` would (:func:`runpy.run_module` with
-``run_name="__main__"`` and ``sys.argv`` set), so every script rl-zoo3 ships works on them::
+``run_name="__main__"`` and ``sys.argv`` set), so rl-zoo3's scripts work on them::
 
     python -m rl_envs.zoo train --algo dqn --env RLBasics/GridWorld-v0 -f logs \\
         -conf "$(rlbasics hyperparams --path dqn)"
@@ -23,7 +24,8 @@ env's :class:`gymnasium.envs.registration.EnvSpec`, whose entry point
 ``python -m rl_zoo3.record_video`` in a fresh interpreter found on ``PATH``: while a script
 runs, :func:`subprocess.call` turns such a command into ``sys.executable -m rl_envs.zoo
 record_video ...`` (this interpreter, the ids registered); every other command is left as
-it is.
+it is. ``record_training`` also runs an ``ffmpeg`` program from ``PATH``: without one it is
+refused before it starts (rl-zoo3 would record every video, then fail).
 
 Importing this module imports neither rl_zoo3 nor torch: rl_zoo3 is found (not imported)
 to list its scripts, and loads when a script runs. Without it, the error says
@@ -36,6 +38,7 @@ import contextlib
 import importlib.util
 import re
 import runpy
+import shutil
 import subprocess
 import sys
 from collections.abc import Iterator, Sequence
@@ -173,6 +176,19 @@ def _missing_module_hint(name: str) -> str:
     return f"pip install {top}"
 
 
+def _check_ffmpeg() -> None:
+    """record_training captions and joins its videos with an ``ffmpeg`` program from
+    ``PATH``; without one it records every video, then fails on a file ffmpeg did not
+    write (``FileNotFoundError``). Refuse before that."""
+    if shutil.which("ffmpeg") is None:
+        raise _refusal(
+            "record_training runs an `ffmpeg` program, and there is none on PATH: "
+            'apt-get install ffmpeg, or link the one imageio-ffmpeg ships: ln -s "$(python '
+            "-c 'import imageio_ffmpeg; print(imageio_ffmpeg.get_ffmpeg_exe())')\" "
+            "~/.local/bin/ffmpeg"
+        )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``python -m rl_envs.zoo SCRIPT ARGS...`` with ``argv`` (default:
     ``sys.argv[1:]``): register the ids, then run ``rl_zoo3.SCRIPT`` as ``__main__`` with
@@ -189,6 +205,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(_usage(known), file=sys.stdout if argv else sys.stderr)
         return 0 if argv else 2  # no SCRIPT: the usage, as an error
     module = resolve(argv[0], scripts())
+    if module == "rl_zoo3.record_training" and not {"-h", "--help"} & set(argv):
+        _check_ffmpeg()
     register_envs()
     saved = sys.argv
     sys.argv = [module, *argv[1:]]  # runpy puts the module's file in sys.argv[0]

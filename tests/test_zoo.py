@@ -299,6 +299,18 @@ def test_a_missing_dependency_of_a_script_is_one_line_naming_its_extra(tmp_path:
     )
 
 
+def test_record_training_without_ffmpeg_is_refused_before_it_records(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path))  # no ffmpeg there
+    with pytest.raises(SystemExit) as refused:
+        zoo.main(["record_training", "--algo", "dqn", "--env", "RLBasics/GridWorld-v0"])
+    assert str(refused.value.code).startswith(
+        "python -m rl_envs.zoo: record_training runs an `ffmpeg` program, and there is none "
+        "on PATH: apt-get install ffmpeg, or link the one imageio-ffmpeg ships: ln -s "
+    )
+
+
 def test_a_zoo_subprocess_runs_through_rl_envs_zoo_in_this_interpreter() -> None:
     """record_training's ``python -m rl_zoo3.record_video ...`` becomes ``rl_envs.zoo
     record_video`` in sys.executable; any other command is left alone."""

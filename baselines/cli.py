@@ -30,7 +30,15 @@ __all__ = ["EXTRA_MODULES", "register"]
 #: one of them says to install its extra. ``sweep`` and ``ray`` include ``baselines``: a
 #: module is listed under the first extra that brings it.
 EXTRA_MODULES: dict[str, tuple[str, ...]] = {
-    "baselines": ("stable_baselines3", "torch", "yaml", "matplotlib", "tqdm", "cma"),
+    "baselines": (
+        "stable_baselines3",
+        "torch",
+        "yaml",
+        "matplotlib",
+        "tqdm",
+        "cma",
+        "sb3_contrib",
+    ),
     "sweep": ("pandas", "arch", "tomli"),
     "ray": ("ray",),
 }

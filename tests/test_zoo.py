@@ -344,6 +344,112 @@ def test_importing_rl_envs_zoo_loads_neither_rl_zoo3_nor_torch() -> None:
     assert out.stdout.strip() == "[]"
 
 
+def _closure(requirements: list[str], extras: dict[str, list[str]]) -> set[str]:
+    """The distributions that ``requirements`` install, through the installed packages'
+    metadata (``rlbasics[X]`` read from pyproject.toml's ``extras``); canonical names."""
+    from importlib.metadata import PackageNotFoundError, requires
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    found: set[str] = set()
+    todo = [Requirement(r) for r in requirements]
+    while todo:
+        req = todo.pop()
+        name = canonicalize_name(req.name)
+        if name == "rlbasics":
+            todo += [Requirement(r) for extra in req.extras for r in extras[extra]]
+            continue
+        key = f"{name}[{','.join(sorted(req.extras))}]"
+        if key in found:
+            continue
+        found |= {key, name}
+        try:
+            declared = [Requirement(r) for r in requires(req.name) or []]
+        except PackageNotFoundError:
+            continue
+        todo += [
+            r
+            for r in declared
+            if r.marker is None or any(r.marker.evaluate({"extra": e}) for e in req.extras or {""})
+        ]
+    return found
+
+
+def _imports_of_the_scripts() -> dict[str, str]:
+    """``{top-level module: the rl_zoo3 file importing it}``: the imports that run when
+    rl-zoo3's scripts (and the rl_zoo3 modules they import) load, in module code and
+    ``if`` blocks; not those inside ``try`` (optional) or functions (lazy, for an option:
+    ``--sampler auto`` imports optunahub, declared in rl_zoo3's ``extras`` extra)."""
+    import ast
+
+    folder = zoo._rl_zoo3_folder()
+    todo = [f"rl_zoo3.{name}" for name in zoo.scripts()]
+    seen: set[str] = set()
+    found: dict[str, str] = {}
+    while todo:
+        module = todo.pop()
+        path = folder.joinpath(*module.split(".")[1:])
+        path = path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
+        if module in seen or not path.is_file():
+            continue
+        seen.add(module)
+        stack: list[ast.AST] = [ast.parse(path.read_text(encoding="utf-8"))]
+        while stack:
+            node = stack.pop()
+            if isinstance(node, ast.Try | ast.FunctionDef | ast.AsyncFunctionDef):
+                continue  # optional, or lazy: `--sampler auto` imports optunahub
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            for name in names:
+                if name.startswith("rl_zoo3."):
+                    todo.append(name)
+                elif name.partition(".")[0] not in ("rl_zoo3", *sys.stdlib_module_names):
+                    found.setdefault(name.partition(".")[0], path.name)
+            stack.extend(ast.iter_child_nodes(node))
+    return found
+
+
+def test_the_zoo_extra_installs_what_rl_zoo3s_scripts_import() -> None:
+    """Every package that rl-zoo3's scripts import is installed by ``rlbasics[zoo]`` (its
+    closure over the installed metadata), or declared in rl_zoo3's ``plots`` extra, which
+    the page and the error name. rl_zoo3 2.9.2 imports requests in load_from_hub and
+    declares it nowhere (the huggingface_hub installed does not bring it): the extra lists
+    it."""
+    from importlib.metadata import packages_distributions, requires
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
+        "optional-dependencies"
+    ]
+    installed = _closure(extras["zoo"], extras)
+    plots = {
+        canonicalize_name(r.name)
+        for r in map(Requirement, requires("rl_zoo3") or [])
+        if r.marker is not None and r.marker.evaluate({"extra": "plots"})
+    }
+    distributions = packages_distributions()
+    missing = {}
+    for module, where in _imports_of_the_scripts().items():
+        names = {canonicalize_name(d) for d in distributions.get(module, [module])}
+        if not names & (installed | plots):
+            missing[module] = where
+    assert not missing, f"imported by rl-zoo3's scripts, installed by no extra: {missing}"
+    assert "requests" in _imports_of_the_scripts()  # the check sees load_from_hub's import
+    without = [r for r in extras["zoo"] if not r.startswith("requests")]
+    assert "requests" not in _closure(without, extras)  # and the extra is what brings it
+
+
 # ------------------------------------------------------------------- rlbasics hyperparams
 
 

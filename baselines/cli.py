@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-from rl_envs.cli import count_type, error_line, gamma_type, parse_kwarg, seed_type
+from rl_envs.cli import count_type, error_line, gamma_type, parse_kwarg, seed_type, shadowed_hint
 from rl_envs.lq_system import LQSystem
 
 __all__ = ["EXTRA_MODULES", "register"]
@@ -57,6 +57,9 @@ def _needs_extra(command: str, extra: str | None = None) -> Iterator[None]:
     try:
         yield
     except ImportError as exc:
+        shadowed = shadowed_hint(exc.name or "")
+        if shadowed:  # "baselines" itself is missing a name: another package of that name
+            raise SystemExit(f"rlbasics {command}: {error_line(exc)}{shadowed}") from None
         which = extra or _extra_of(exc.name)
         if which is None:
             raise SystemExit(f"rlbasics: {error_line(exc)}") from None

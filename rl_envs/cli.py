@@ -47,6 +47,7 @@ __all__ = [
     "number_type",
     "parse_kwarg",
     "seed_type",
+    "shadowed_hint",
 ]
 
 #: The entry-point group whose functions ``register(subparsers)`` add commands to
@@ -326,15 +327,16 @@ def _add_entry_point_commands(sub: argparse._SubParsersAction) -> list[str]:
         except Exception as exc:  # another package's code: name it, do not crash
             failures.append(
                 f"the {COMMANDS_GROUP} entry point {ep.name} = {ep.value} failed: "
-                f"{type(exc).__name__}: {error_line(exc)}{_shadowed_hint(ep.value)}"
+                f"{type(exc).__name__}: {error_line(exc)}{shadowed_hint(ep.value)}"
             )
     return failures
 
 
-def _shadowed_hint(value: str) -> str:
-    """Why an entry point into RLBasics' ``baselines`` package may not import: another
-    installed distribution of that name (OpenAI's ``baselines``) comes first on sys.path."""
-    if not value.startswith("baselines"):
+def shadowed_hint(module: str) -> str:
+    """Why ``module``, part of RLBasics' ``baselines`` package, may not import: another
+    installed distribution of that name (OpenAI's ``baselines``) comes first on sys.path.
+    The hint (starting with a space) or ""."""
+    if module.partition(".")[0].partition(":")[0] != "baselines":
         return ""
     try:
         other = distribution("baselines")

@@ -44,6 +44,17 @@ def test_ours_first_warns_that_the_other_is_hidden(openai_baselines: Path, tmp_p
     assert "pip uninstall baselines" in proc.stderr
 
 
+def test_theirs_first_the_cli_says_what_hides_the_learners(openai_baselines: Path, tmp_path):
+    argv = [str(BIN / "rlbasics"), "compare", "RLBasics/GridWorld-v0"]
+    proc = _run(argv, [openai_baselines], tmp_path)
+    assert proc.returncode in (1, 2)  # 2: the entry point failed; 1: compare's import did
+    assert "another package named 'baselines' is installed: baselines 0.1.6 at" in proc.stderr
+    assert "hides RLBasics' learners" in proc.stderr
+    solve = _run([str(BIN / "rlbasics"), "solve", "RLBasics/RecyclingRobot-v0"],
+                 [openai_baselines], tmp_path)  # fmt: skip
+    assert solve.returncode == 0 and "V*" in solve.stdout  # the truth layer still works
+
+
 def test_no_clash_no_warning(tmp_path: Path):
     proc = _run([sys.executable, "-W", "error", "-c", "import baselines"], [], tmp_path)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr

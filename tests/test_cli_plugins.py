@@ -28,7 +28,9 @@ except ModuleNotFoundError:  # Python 3.10
 ROOT = Path(__file__).resolve().parents[1]
 
 #: The commands, in the order ``rlbasics --help`` lists them (as before the split).
-COMMANDS = ("envs", "solve", "compare", "bandit", "figure", "lq", "sweep", "report")
+COMMANDS = (
+    "envs", "solve", "compare", "bandit", "figure", "lq", "sweep", "report", "hyperparams"
+)  # fmt: skip
 
 # ------------------------------------------------------------------ no arrow back up
 
@@ -134,7 +136,7 @@ def _listed(help_text: str) -> tuple[str, ...]:
     return tuple(match.group(1).split(","))
 
 
-def test_help_lists_the_eight_commands_in_their_order(capsys):
+def test_help_lists_every_command_in_its_order(capsys):
     with pytest.raises(SystemExit) as info:
         rl_envs.cli.main(["--help"])
     assert info.value.code == 0
@@ -304,7 +306,7 @@ def test_an_unknown_command_is_argparses_error_when_every_entry_point_loads(caps
 
 def test_the_module_runs_every_command():
     """``python -m rl_envs.cli`` (rl_envs.cli loaded twice: as __main__ and by
-    baselines.cli) lists the eight commands."""
+    baselines.cli) lists every command."""
     proc = subprocess.run(
         [sys.executable, "-m", "rl_envs.cli", "--help"], capture_output=True, text=True
     )

@@ -5,15 +5,22 @@ the sweep check its files from one list. (Importing any ``baselines`` module sti
 ``baselines/__init__``, which loads ``compare``'s path: gymnasium and the env layer, not
 torch or SB3.) The
 functions behind the names live with their learners: :data:`baselines.tabular.LEARNERS`
-(keyed by :data:`TABULAR_NAMES`, in this order) and :data:`baselines.sb3.SB3_ALGOS`.
+(keyed by :data:`TABULAR_NAMES`, in this order), :data:`baselines.sb3.SB3_ALGOS` and
+:data:`baselines.sb3.CONTRIB_ALGOS` (sb3-contrib's, imported only when one is built).
 """
 
 from __future__ import annotations
 
-__all__ = ["ALGOS", "SB3_NAMES", "TABULAR_NAMES"]
+__all__ = ["ALGOS", "CONTRIB_NAMES", "MASKED_NAMES", "SB3_NAMES", "TABULAR_NAMES"]
 
-#: Stable-Baselines3 learners ``compare`` trains.
-SB3_NAMES = ("dqn", "ppo", "a2c")
+#: sb3-contrib's learners ``compare`` trains: MaskablePPO (rl-zoo3's ``ppo_mask``), PPO
+#: that samples from, and is read out on, the available actions only; QR-DQN, judged like
+#: DQN on the mean of its quantiles.
+CONTRIB_NAMES = ("maskable-ppo", "qrdqn")
+#: Learners that read the env's ``action_masks()`` (refused on envs without one).
+MASKED_NAMES = ("maskable-ppo",)
+#: Stable-Baselines3 learners ``compare`` trains (SB3's own, then sb3-contrib's).
+SB3_NAMES = ("dqn", "ppo", "a2c", *CONTRIB_NAMES)
 #: The lectures' tabular learners (decks 000–003; Sutton & Barto chapters 1, 5–7).
 TABULAR_NAMES = (
     "mc",

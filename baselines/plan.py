@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
-from baselines.algos import ALGOS, SB3_NAMES
+from baselines.algos import ALGOS, MASKED_NAMES, SB3_NAMES
 from baselines.tabular import LEARNERS, learner_params
 from baselines.truth import TRUTHS, is_toy_text, kind_of
 from baselines.values import check_sb3_values, yaml_hint
@@ -250,9 +250,9 @@ def hyperparameter_names(algo: str) -> set[str]:
         return learner_params(algo) | {"n_timesteps"}
     if algo not in SB3_NAMES:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
-    from baselines.sb3 import _RUN_KEYS, SB3_ALGOS
+    from baselines.sb3 import _RUN_KEYS, algo_class
 
-    params = set(inspect.signature(SB3_ALGOS[algo].__init__).parameters)
+    params = set(inspect.signature(algo_class(algo).__init__).parameters)
     return (params - {"self", "env", "policy", "seed", "device", "verbose"}) | _RUN_KEYS
 
 
@@ -282,7 +282,13 @@ def _check_learnable(env: gym.Env, env_id: str, algo: str, kind: str | None) -> 
     base = env.unwrapped
     if algo in LEARNERS:
         if kind in ("bandit", "lq"):
-            able = [a for a in SB3_NAMES if a != "dqn" or kind == "bandit"]
+            # the LQ system's actions are continuous; neither has action masks
+            value_based = ("dqn", "qrdqn")
+            able = [
+                a
+                for a in SB3_NAMES
+                if a not in MASKED_NAMES and (a not in value_based or kind == "bandit")
+            ]
             raise ValueError(
                 f"{algo} is a tabular learner; {env_id} has no tabular model "
                 f"(use {' or '.join(able)} there)"
@@ -292,7 +298,29 @@ def _check_learnable(env: gym.Env, env_id: str, algo: str, kind: str | None) -> 
                 f"afterstate-td needs an env with afterstate(state, action) "
                 f"(RLBasics/TicTacToe-v0); {env_id} has none"
             )
-    elif algo == "dqn" and not isinstance(env.action_space, gym.spaces.Discrete):
+    elif algo in ("dqn", "qrdqn") and not isinstance(env.action_space, gym.spaces.Discrete):
         raise ValueError(
-            f"dqn needs Discrete actions; {env_id} has {env.action_space} (use ppo or a2c)"
+            f"{algo} needs Discrete actions; {env_id} has {env.action_space} (use ppo or a2c)"
         )
+    elif algo in MASKED_NAMES and not callable(getattr(base, "action_masks", None)):
+        raise ValueError(
+            f"{algo} needs an env that gives its available actions (action_masks(), which "
+            f"sb3-contrib reads); {env_id} has none (use ppo there). Every RLBasics tabular "
+            "env has one; the action sets depend on the state on "
+            f"{', '.join(masked_env_ids())} (all actions available on the others)"
+        )
+
+
+def masked_env_ids() -> list[str]:
+    """The RLBasics ids whose models make some action unavailable somewhere (each env made
+    once, with its defaults)."""
+    ids = []
+    for env_id in rl_envs.ENV_IDS:
+        env = gym.make(env_id)
+        try:
+            mask = getattr(getattr(env.unwrapped, "model", None), "action_mask", None)
+            if mask is not None and not np.all(mask):
+                ids.append(env_id)
+        finally:
+            env.close()
+    return ids

@@ -1,9 +1,11 @@
 """Stable-Baselines3 agents on RLBasics envs: shipped hyperparameters, training, and exact
 read-out of what the networks learned.
 
-Hyperparameters live in ``baselines/hyperparams/{dqn,ppo}.yml`` in rl-zoo3's format, keyed by
-env id, so ``python -m rl_zoo3.train --algo dqn --env RLBasics/GridWorld-v0 --gym-packages
-rl_envs -conf baselines/hyperparams/dqn.yml`` trains with the same settings.
+Hyperparameters live in ``baselines/hyperparams/{dqn,ppo,maskable-ppo,qrdqn}.yml`` in
+rl-zoo3's format, keyed by env id, so ``python -m rl_zoo3.train --algo dqn --env
+RLBasics/GridWorld-v0 --gym-packages rl_envs -conf baselines/hyperparams/dqn.yml`` trains with
+the same settings (rl-zoo3 calls MaskablePPO ``ppo_mask``). sb3-contrib's algorithms are
+imported only when one is built (:func:`algo_class`).
 """
 
 from __future__ import annotations
@@ -37,6 +39,33 @@ from rl_envs.checks import check_int, check_real
 
 #: The SB3 algorithms ``compare`` can train, by the name users type.
 SB3_ALGOS: dict[str, type[BaseAlgorithm]] = {"dqn": DQN, "ppo": PPO, "a2c": A2C}
+#: sb3-contrib's algorithms ``compare`` can train: the name users type, the class's name in
+#: ``sb3_contrib`` (imported by :func:`algo_class`, when one is built).
+CONTRIB_ALGOS: dict[str, str] = {"maskable-ppo": "MaskablePPO", "qrdqn": "QRDQN"}
+
+
+def algo_class(algo: str) -> type[BaseAlgorithm]:
+    """The SB3 or sb3-contrib class of ``algo`` (sb3-contrib imported here, on first use)."""
+    if algo in SB3_ALGOS:
+        return SB3_ALGOS[algo]
+    if algo not in CONTRIB_ALGOS:
+        known = list(SB3_ALGOS) + list(CONTRIB_ALGOS)
+        raise ValueError(f"algo must be one of {known}, got {algo!r}")
+    try:
+        contrib = importlib.import_module("sb3_contrib")
+    except ImportError:
+        raise ValueError(
+            f"{algo} needs sb3-contrib: pip install 'rlbasics[baselines]' (or sb3-contrib)"
+        ) from None
+    return getattr(contrib, CONTRIB_ALGOS[algo])
+
+
+def _is_contrib(agent: BaseAlgorithm, name: str) -> bool:
+    """``agent`` is sb3-contrib's ``name`` (checked without importing sb3-contrib)."""
+    contrib = sys.modules.get("sb3_contrib")
+    return contrib is not None and isinstance(agent, getattr(contrib, name))
+
+
 #: rl-zoo3 keys that configure the run rather than the algorithm.
 _RUN_KEYS = {"n_timesteps", "policy", "n_envs", "env_wrapper"}
 
@@ -142,25 +171,55 @@ def algo_kwargs(entry: dict[str, Any]) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------- read-out
-def read_tabular(agent: BaseAlgorithm, n_states: int, value_scale: float = 1.0) -> Learned:
+def read_tabular(
+    agent: BaseAlgorithm,
+    n_states: int,
+    value_scale: float = 1.0,
+    action_mask: np.ndarray | None = None,
+) -> Learned:
     """Everything the agent's networks say about every state, exactly (no sampling).
 
     DQN: ``q_net`` on each state (SB3 one-hot encodes the Discrete observation inside the
-    network) gives ``Q``. Actor-critics (PPO, A2C): the actor's action distribution gives
-    ``probs`` and the critic gives ``V``. Values are divided by ``value_scale`` (the reward
-    scale the agent trained with) to be in the env's own units.
+    network) gives ``Q``; QR-DQN: the mean of its quantiles (what it acts greedily on).
+    Actor-critics (PPO, A2C): the actor's action distribution gives ``probs`` and the critic
+    gives ``V``; MaskablePPO's distribution is the one it samples from and predicts with,
+    on the available actions of ``action_mask`` (``(n_states, n_actions)`` bool: a masked
+    action gets probability exactly 0; a state with no available action, e.g. a final
+    tic-tac-toe position, keeps all of them). Values are divided by ``value_scale`` (the
+    reward scale the agent trained with) to be in the env's own units.
     """
     obs, _ = agent.policy.obs_to_tensor(np.arange(n_states))
     with torch.no_grad():
         if isinstance(agent, DQN):
             Q = agent.q_net(obs).cpu().numpy().astype(np.float64)
             return Learned(Q=Q / value_scale)
-        dist = agent.policy.get_distribution(obs)
+        if _is_contrib(agent, "QRDQN"):
+            quantiles = agent.quantile_net(obs)  # (states, quantiles, actions)
+            Q = quantiles.mean(dim=1).cpu().numpy().astype(np.float64)
+            return Learned(Q=Q / value_scale)
+        if _is_contrib(agent, "MaskablePPO"):
+            masks = _masks(action_mask, n_states, agent.action_space.n)
+            dist = agent.policy.get_distribution(obs, action_masks=masks)
+        else:
+            dist = agent.policy.get_distribution(obs)
         probs = dist.distribution.probs.cpu().numpy().astype(np.float64)
         values = agent.policy.predict_values(obs).cpu().numpy()[:, 0].astype(np.float64)
         values /= value_scale
     # float32 softmax rows are normalised in float64 so that they are exact distributions
     return Learned(V=values, probs=probs / probs.sum(axis=1, keepdims=True))
+
+
+def _masks(action_mask: np.ndarray | None, n_states: int, n_actions: int) -> np.ndarray:
+    """MaskablePPO's masks for every state: the model's, all true where a state has none."""
+    if action_mask is None:
+        return np.ones((n_states, n_actions), dtype=bool)
+    masks = np.array(action_mask, dtype=bool)  # a writable copy: torch reads it
+    if masks.shape != (n_states, n_actions):
+        raise ValueError(
+            f"action_mask must have shape ({n_states}, {n_actions}), got {masks.shape}"
+        )
+    masks[~masks.any(axis=1)] = True
+    return masks
 
 
 def read_control(agent: BaseAlgorithm, x: np.ndarray) -> LearnedControl:
@@ -179,7 +238,9 @@ def read_out(agent: BaseAlgorithm, truth: Truth, value_scale: float = 1.0) -> An
     """What ``truth.judge`` takes, read off the agent's networks."""
     if truth.kind == "lq":  # a control law, read on the truth's grid of states
         return read_control(agent, truth.grid)
-    return read_tabular(agent, truth.n_states, value_scale)
+    model = getattr(truth, "model", None)  # a tabular truth's model carries the action sets
+    mask = getattr(model, "action_mask", None)
+    return read_tabular(agent, truth.n_states, value_scale, mask)
 
 
 # ---------------------------------------------------------------------------- training
@@ -328,7 +389,9 @@ def make_agent(
     verbose: int = 0,
     env_kwargs: dict[str, Any] | None = None,
 ) -> BaseAlgorithm:
-    """An SB3 agent on a vectorised ``env_id`` with ``hyperparams`` (an rl-zoo3 entry).
+    """An SB3 (or sb3-contrib) agent on a vectorised ``env_id`` with ``hyperparams`` (an
+    rl-zoo3 entry). MaskablePPO reads each env copy's ``action_masks()`` through the vector
+    env at every step.
 
     ``gamma`` is the env's textbook discount; an entry that sets another one is rejected,
     since the exact truth it is judged against uses the env's. The logger writes CSV (and
@@ -336,8 +399,7 @@ def make_agent(
     makes one in the system temp dir. (torch itself may keep a compile cache there; set
     ``TORCHINDUCTOR_CACHE_DIR`` to move it.) ``env_kwargs`` go to ``gymnasium.make``.
     """
-    if algo not in SB3_ALGOS:
-        raise ValueError(f"algo must be one of {sorted(SB3_ALGOS)}, got {algo!r}")
+    cls = algo_class(algo)
     entry = dict(hyperparams)
     unsupported = sorted(_UNSUPPORTED & set(entry))
     if unsupported:
@@ -357,7 +419,7 @@ def make_agent(
         env_kwargs=env_kwargs,
         wrapper_class=_Wrap(wrappers) if wrappers else None,
     )
-    agent = SB3_ALGOS[algo](
+    agent = cls(
         entry.get("policy", "MlpPolicy"),
         venv,
         seed=seed,

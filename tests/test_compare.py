@@ -117,7 +117,7 @@ def test_unwritable_out_fails_before_training(tmp_path, monkeypatch):
     ("kwargs", "error", "match"),
     [
         ({"env_id": "RLBasics/Nope-v0"}, ValueError, "unknown env id.*RLBasics/GridWorld-v0"),
-        ({"algo": "sac"}, ValueError, r"algo must be one of \['dqn', 'ppo', 'a2c', 'mc',"),
+        ({"algo": "sac"}, ValueError, r"algo must be one of \['dqn', 'ppo', 'a2c', .*'mc',"),
         ({"env_id": "CartPole-v1"}, TypeError, "no exact tabular model"),
         ({"hyperparams": {"gamma": 0.5}}, ValueError, "the exact truth uses the env's gamma=0.9"),
         ({"timesteps": 0}, ValueError, "timesteps must be a positive integer"),

@@ -86,6 +86,8 @@ COVERAGE = [
     "compare RLBasics/CliffRoom-v0 --algo a2c",
     "compare RLBasics/KArmedBandit-v0 --algo ppo --json",
     "compare RLBasics/LinearQuadratic-v0 --algo ppo --json",
+    "compare RLBasics/ThreeStateMDP-v0 --algo maskable-ppo --gamma 0.95",
+    "compare RLBasics/TicTacToe-v0 --algo qrdqn",
     "lq --method reinforce",
     "lq --method es --json",
     "lq --method cma --out lq",
@@ -112,7 +114,7 @@ def _get(argv: list[str], option: str, default: str | None = None) -> str | None
 
 #: Budgets: one PPO/A2C rollout, DQN a little past its shipped learning_starts (1000), a
 #: few thousand steps for a tabular learner.
-SB3_STEPS = {"dqn": "1200", "ppo": "512", "a2c": "512"}
+SB3_STEPS = {"dqn": "1200", "ppo": "512", "a2c": "512", "maskable-ppo": "512", "qrdqn": "1200"}
 TABULAR_STEPS = "2000"
 LQ_PPO_STEPS = "2000"  # one rollout: 8 envs x 250 steps
 LQ_ITERATIONS = {"reinforce": "5", "es": "5", "cma": "3", "ppo": LQ_PPO_STEPS}

@@ -287,9 +287,9 @@ def test_the_truth_layer_below_the_envs_loads_no_env(module):
 
 def test_the_tabular_learner_registry_is_the_algos_registry():
     from baselines.algos import ALGOS, SB3_NAMES, TABULAR_NAMES
-    from baselines.sb3 import SB3_ALGOS
+    from baselines.sb3 import CONTRIB_ALGOS, SB3_ALGOS
     from baselines.tabular import LEARNERS
 
     assert tuple(LEARNERS) == TABULAR_NAMES
-    assert tuple(SB3_ALGOS) == SB3_NAMES
+    assert tuple(SB3_ALGOS) + tuple(CONTRIB_ALGOS) == SB3_NAMES
     assert ALGOS == SB3_NAMES + TABULAR_NAMES

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -193,16 +194,30 @@ def test_ci_runs_the_oldest_job_after_the_suite():
 
 
 def test_each_deselected_test_exists_and_still_needs_a_newer_id():
-    listed = set(_script_array("TESTS"))
+    """Every DESELECT node is a test pytest collects (here: the names do not depend on the
+    gymnasium version), in a file of TESTS whose source names the id it needs; under OLDEST
+    that id must be missing (else the deselection is stale), under any other version it must
+    be a real id."""
+    deselected = _deselected()
+    files = sorted({node.partition("::")[0] for node, _ in deselected})
+    assert set(files) <= set(_script_array("TESTS")), files
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *files],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    collected = set(proc.stdout.split())
     running_oldest = _release(gym.__version__) == _release(_oldest())
-    for node, env_id in _deselected():
-        path, _, name = node.partition("::")
-        assert path in listed, f"{node}: its file is not in TESTS"
-        function = name.split("[")[0]
-        assert re.search(rf"^def {function}\(", (ROOT / path).read_text(), re.M), (
-            f"{node}: no such test (renamed? then update DESELECT in scripts/test-oldest.sh)"
+    for node, env_id in deselected:
+        assert node in collected, (
+            f"no such test: {node} (renamed, or no longer needs {env_id}? then update "
+            f"DESELECT in scripts/test-oldest.sh)"
         )
-        assert env_id in node or env_id in (ROOT / path).read_text(), (node, env_id)
+        source = (ROOT / node.partition("::")[0]).read_text()
+        assert f'"{env_id}"' in source, f"{node}: its file no longer names {env_id}"
         if running_oldest:
             assert env_id not in gym.registry, (
                 f"gymnasium {gym.__version__} registers {env_id}: drop the DESELECT line {node}"

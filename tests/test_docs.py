@@ -149,3 +149,16 @@ def test_every_env_page_names_the_tests_that_pin_it() -> None:
     for name in names:
         lines = gen.pinned(name)
         assert lines and all(": " in line and line.split(": ", 1)[1] for line in lines), name
+
+
+def test_every_test_file_the_docs_name_exists() -> None:
+    """The pages say which test pins what (the library table, What the tests pin): each
+    ``tests/...py`` or ``scripts/...sh`` they name is a file of the checkout."""
+    named = {
+        (page.name, path)
+        for page in [ROOT / "README.md", *(ROOT / "docs").rglob("*.md")]
+        for path in re.findall(r"\b((?:tests|scripts)/[\w/.-]+\.(?:py|sh))\b", page.read_text())
+    }
+    assert len(named) > 10
+    missing = sorted((page, path) for page, path in named if not (ROOT / path).is_file())
+    assert not missing, missing

@@ -976,9 +976,10 @@ class TabularModel:
         ``env`` is an environment (wrapped or not) whose unwrapped instance has gymnasium's
         ``P[s][a] = [(prob, next_state, reward, terminated), ...]`` table, as
         ``FrozenLake-v1``, ``CliffWalking-v1``, ``CliffWalkingSlippery-v1`` and ``Taxi-v4``
-        (``Taxi-v3`` in gymnasium 1.2) do, and as every RLBasics tabular env does too
-        (:meth:`to_toy_text` is the inverse). Duplicate entries for the
-        same successor (FrozenLake lists a slip into a wall once per direction) are merged:
+        (``CliffWalking-v0`` before gymnasium 1.2, ``Taxi-v3`` before 1.3) do, and as every
+        RLBasics tabular env does too (:meth:`to_toy_text` is the inverse). Duplicate entries
+        for the same successor (FrozenLake lists a slip into a wall once per direction) are
+        merged:
         their probabilities add, and their rewards are averaged by probability.
 
         A successor is terminal when the table says ``terminated`` for it; such states get

@@ -32,16 +32,6 @@ TESTS=(
     tests/test_undiscounted.py
 )
 
-# Tests that name a toy-text id only newer gymnasium registers (CliffWalking-v1 since 1.2,
-# Taxi-v4 since 1.3); each line: node id, then "# needs ID" (checked under OLDEST: the id must
-# still be missing there, else the line is stale). Gone once tests/test_model.py picks the ids
-# it finds in gym.registry.
-DESELECT=(
-    "tests/test_model.py::test_from_toy_text_matches_an_independent_reference[CliffWalking-v1-0.9]" # needs CliffWalking-v1
-    "tests/test_model.py::test_from_toy_text_matches_an_independent_reference[Taxi-v4-0.9]" # needs Taxi-v4
-    "tests/test_model.py::test_cliff_walking_optimum_is_the_13_step_path" # needs CliffWalking-v1
-)
-
 start=$SECONDS
 [ -x .venv-oldest/bin/python ] || python3 -m venv .venv-oldest
 .venv-oldest/bin/python -m pip install --quiet --upgrade "pip>=24"
@@ -50,6 +40,4 @@ start=$SECONDS
 .venv-oldest/bin/python -c "import gymnasium; print('.venv-oldest: gymnasium', gymnasium.__version__)"
 echo ".venv-oldest ready in $((SECONDS - start)) s"
 
-args=()
-for node in "${DESELECT[@]}"; do args+=(--deselect "$node"); done
-.venv-oldest/bin/python -m pytest "${TESTS[@]}" "${args[@]}" "$@"
+.venv-oldest/bin/python -m pytest "${TESTS[@]}" "$@"

@@ -1,6 +1,7 @@
 """TabularModel: validation, read-only arrays, and exact models of gymnasium's toy_text envs."""
 
 import pickle
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -140,13 +141,21 @@ def test_frozen_lake_known_optima():
     assert round(finite8.V[0], 2) == 0.91  # "optimum = 0.91" for 200 steps
 
 
+def newest_id(name: str) -> str:
+    """gymnasium's newest version of a toy-text env: CliffWalking-v0 before gymnasium 1.2
+    (v1 from 1.2), Taxi-v3 before 1.3 (v4 from 1.3); CI tests the oldest supported."""
+    ids = [i for i in gym.registry if re.fullmatch(rf"{name}-v\d+", i)]
+    assert ids, f"gymnasium registers no {name}"
+    return max(ids, key=lambda i: int(i.rsplit("-v", 1)[1]))
+
+
 @pytest.mark.parametrize(
     ("env_id", "gamma"),
     [
         ("FrozenLake-v1", 0.99),
         ("FrozenLake8x8-v1", 0.95),
-        ("CliffWalking-v1", 0.9),
-        ("Taxi-v4", 0.9),
+        (newest_id("CliffWalking"), 0.9),
+        (newest_id("Taxi"), 0.9),
     ],
 )
 def test_from_toy_text_matches_an_independent_reference(env_id, gamma):
@@ -172,7 +181,7 @@ def test_from_toy_text_matches_an_independent_reference(env_id, gamma):
 
 
 def test_cliff_walking_optimum_is_the_13_step_path():
-    m = TabularModel.from_toy_text(gym.make("CliffWalking-v1"))
+    m = TabularModel.from_toy_text(gym.make(newest_id("CliffWalking")))
     V = policy_iteration(m, gamma=1.0).V
     start = int(np.flatnonzero(m.initial)[0])
     assert V[start] == -13.0

@@ -9,18 +9,16 @@ test file is named here until it is added to the list, and a file that starts im
 ``baselines`` (SB3, torch, ...) is named until it is taken off. A few files import nothing
 more but run what does in a subprocess (the docs build, the documented commands): they are
 left out by name below. The script's OLDEST must be pyproject.toml's lower bound for
-gymnasium, and each test it deselects must exist and must still need an id OLDEST lacks.
+gymnasium.
 """
 
 from __future__ import annotations
 
 import ast
 import re
-import subprocess
 import sys
 from pathlib import Path
 
-import gymnasium as gym
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -111,16 +109,6 @@ def _release(version: str) -> tuple[int, ...]:
     return tuple(parts)
 
 
-def _deselected() -> list[tuple[str, str]]:
-    """(node id, the gymnasium id it needs) for each DESELECT line."""
-    out = []
-    for line in _script_array("DESELECT"):
-        m = re.fullmatch(r'"([^"]+)"\s*# needs (\S+)', line)
-        assert m, f'DESELECT line is not "NODE ID" # needs ENV-ID: {line!r}'
-        out.append((m.group(1), m.group(2)))
-    return out
-
-
 def test_the_script_runs_every_truth_layer_test_file():
     listed = _script_array("TESTS")
     assert listed == sorted(listed), "keep TESTS in scripts/test-oldest.sh sorted"
@@ -191,36 +179,3 @@ def test_ci_runs_the_oldest_job_after_the_suite():
     assert "bash scripts/test.sh" in commands
     assert "bash scripts/test-oldest.sh" in commands
     assert commands.index("bash scripts/test.sh") < commands.index("bash scripts/test-oldest.sh")
-
-
-def test_each_deselected_test_exists_and_still_needs_a_newer_id():
-    """Every DESELECT node is a test pytest collects (here: the names do not depend on the
-    gymnasium version), in a file of TESTS whose source names the id it needs; under OLDEST
-    that id must be missing (else the deselection is stale), under any other version it must
-    be a real id."""
-    deselected = _deselected()
-    files = sorted({node.partition("::")[0] for node, _ in deselected})
-    assert set(files) <= set(_script_array("TESTS")), files
-    proc = subprocess.run(
-        [sys.executable, "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider", *files],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    collected = set(proc.stdout.split())
-    running_oldest = _release(gym.__version__) == _release(_oldest())
-    for node, env_id in deselected:
-        assert node in collected, (
-            f"no such test: {node} (renamed, or no longer needs {env_id}? then update "
-            f"DESELECT in scripts/test-oldest.sh)"
-        )
-        source = (ROOT / node.partition("::")[0]).read_text()
-        assert f'"{env_id}"' in source, f"{node}: its file no longer names {env_id}"
-        if running_oldest:
-            assert env_id not in gym.registry, (
-                f"gymnasium {gym.__version__} registers {env_id}: drop the DESELECT line {node}"
-            )
-        else:
-            assert env_id in gym.registry, f"{env_id} (DESELECT) is no id gymnasium registers"

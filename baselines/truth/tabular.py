@@ -78,9 +78,10 @@ class TabularTruth:
     @classmethod
     def from_env(cls, env: Any, gamma: float | None = None) -> TabularTruth:
         """The truth of an RLBasics tabular env (under its textbook gamma unless ``gamma``
-        is given) or of a gymnasium toy_text env (``FrozenLake-v1``, ``CliffWalking-v1``,
-        ``Taxi-v4`` (``Taxi-v3`` before gymnasium 1.3): the model :meth:`TabularModel.from_toy_text` reads off its ``P``
-        table; ``gamma`` is then required, as such an env has no textbook discount)."""
+        is given) or of a gymnasium toy_text env (``FrozenLake-v1``, ``CliffWalking-v1``
+        (``-v0`` before gymnasium 1.2), ``Taxi-v4`` (``Taxi-v3`` before 1.3): the model
+        :meth:`TabularModel.from_toy_text` reads off its ``P`` table; ``gamma`` is then
+        required, as such an env has no textbook discount)."""
         base = getattr(env, "unwrapped", env)
         spec = getattr(env, "spec", None) or getattr(base, "spec", None)
         if is_toy_text(base):

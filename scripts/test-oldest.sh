@@ -15,6 +15,7 @@ TESTS=(
     tests/test_bandit_env.py
     tests/test_baselines_clash.py
     tests/test_cliff_room_deck001.py
+    tests/test_envs.py
     tests/test_geron_fig18_7_18_8.py
     tests/test_gridworld_fig3_2_3_5.py
     tests/test_ids_in_other_processes.py
@@ -24,11 +25,13 @@ TESTS=(
     tests/test_model_faults.py
     tests/test_oldest_selection.py
     tests/test_recycling_robot_ex3_3.py
+    tests/test_render_human.py
     tests/test_robot_room_aima_fig17.py
     tests/test_sampler.py
     tests/test_solvers.py
     tests/test_solvers_layout.py
     tests/test_sparse_model.py
+    tests/test_toy_text_export.py
     tests/test_undiscounted.py
 )
 

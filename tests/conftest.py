@@ -1,5 +1,6 @@
 import atexit
 import os
+import re
 import shutil
 import tempfile
 
@@ -24,3 +25,11 @@ TABULAR_IDS = [
 @pytest.fixture(params=TABULAR_IDS)
 def tabular_id(request: pytest.FixtureRequest) -> str:
     return request.param
+
+
+def newest_id(name: str) -> str:
+    """gymnasium's newest version of a toy-text env: CliffWalking-v0 before gymnasium 1.2
+    (v1 from 1.2), Taxi-v3 before 1.3 (v4 from 1.3); CI tests the oldest supported."""
+    ids = [i for i in gym.registry if re.fullmatch(rf"{name}-v\d+", i)]
+    assert ids, f"gymnasium registers no {name}"
+    return max(ids, key=lambda i: int(i.rsplit("-v", 1)[1]))

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from gymnasium.error import InvalidAction
 from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import rl_envs
 from tests.conftest import SPECS, TABULAR_IDS
@@ -63,6 +62,8 @@ def test_gymnasium_check_env(env_id):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_sb3_check_env(env_id):
+    # SB3 is not installed in scripts/test-oldest.sh's venv: skipped there, run here
+    sb3_check_env = pytest.importorskip("stable_baselines3.common.env_checker").check_env
     with warnings.catch_warnings():
         _strict(env_id)
         sb3_check_env(gym.make(env_id), warn=True)

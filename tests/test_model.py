@@ -1,7 +1,6 @@
 """TabularModel: validation, read-only arrays, and exact models of gymnasium's toy_text envs."""
 
 import pickle
-import re
 
 import gymnasium as gym
 import numpy as np
@@ -9,6 +8,7 @@ import pytest
 
 from rl_envs import TabularModel
 from rl_envs.solvers import policy_evaluation, policy_iteration, q_value_iteration, value_iteration
+from tests.conftest import newest_id
 
 
 def _chain(**overrides):
@@ -139,14 +139,6 @@ def test_frozen_lake_known_optima():
     m8 = TabularModel.from_toy_text(gym.make("FrozenLake8x8-v1"))
     finite8 = q_value_iteration(m8, gamma=1.0, max_iterations=200, raise_on_max=False)
     assert round(finite8.V[0], 2) == 0.91  # "optimum = 0.91" for 200 steps
-
-
-def newest_id(name: str) -> str:
-    """gymnasium's newest version of a toy-text env: CliffWalking-v0 before gymnasium 1.2
-    (v1 from 1.2), Taxi-v3 before 1.3 (v4 from 1.3); CI tests the oldest supported."""
-    ids = [i for i in gym.registry if re.fullmatch(rf"{name}-v\d+", i)]
-    assert ids, f"gymnasium registers no {name}"
-    return max(ids, key=lambda i: int(i.rsplit("-v", 1)[1]))
 
 
 @pytest.mark.parametrize(

@@ -6,7 +6,6 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 from gymnasium.utils.env_checker import check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from tests.conftest import SPECS
 
@@ -46,6 +45,8 @@ def test_human_prints_the_ansi_frame_on_reset_and_step(env_id, capsys):
 def test_checkers_pass_in_human_mode(env_id, capsys):
     env = gym.make(env_id, render_mode="human")
     check_env(env.unwrapped, skip_render_check=False)
+    # SB3 is not installed in scripts/test-oldest.sh's venv: skipped there, run here
+    sb3_check_env = pytest.importorskip("stable_baselines3.common.env_checker").check_env
     sb3_check_env(env.unwrapped, warn=False, skip_render_check=False)
     assert capsys.readouterr().out  # they reset and step it: frames were printed
 

@@ -10,7 +10,6 @@ import tracemalloc
 import types
 
 import gymnasium as gym
-import mdptoolbox.mdp
 import numpy as np
 import pytest
 import scipy.sparse
@@ -18,6 +17,7 @@ import scipy.sparse
 import rl_envs  # noqa: F401  (registers the ids)
 from rl_envs.model import TabularModel, toy_text_bytes
 from rl_envs.solvers import policy_iteration, value_iteration
+from tests.conftest import newest_id
 
 
 def _table_env(table, model: TabularModel) -> types.SimpleNamespace:
@@ -239,19 +239,21 @@ def test_to_mdptoolbox_shapes_and_sparse_form():
 
 @pytest.mark.parametrize(("env_id", "gamma"), [("GridWorld-v0", 0.9), ("RecyclingRobot-v0", 0.9)])
 def test_pymdptoolbox_agrees_with_the_solvers(env_id, gamma):
+    # the bench extra (in test): not in scripts/test-oldest.sh's venv, skipped there
+    mdp = pytest.importorskip("mdptoolbox.mdp")
     m = gym.make(f"RLBasics/{env_id}").unwrapped.model
     ours = policy_iteration(m, gamma=gamma)
     # pymdptoolbox knows no masks: the unavailable actions of these envs are never better
     np.testing.assert_allclose(policy_iteration(_unmasked(m), gamma=gamma).V, ours.V, atol=1e-12)
     for P, R in (m.to_mdptoolbox(), m.to_sparse().to_mdptoolbox()):
-        pi = mdptoolbox.mdp.PolicyIteration(P, R, gamma, max_iter=50)
+        pi = mdp.PolicyIteration(P, R, gamma, max_iter=50)
         pi.run()
         # on GridWorld its policy never settles: two actions tie in the corner (24), and the
         # rounding of each evaluation flips it between them every iteration, to max_iter
         assert pi.iter == (50 if env_id == "GridWorld-v0" else 2)
         np.testing.assert_allclose(pi.V, ours.V, atol=1e-9)
         assert ours.optimal_actions[np.arange(m.n_states), list(pi.policy)].all()
-        vi = mdptoolbox.mdp.ValueIteration(P, R, gamma, epsilon=1e-12)
+        vi = mdp.ValueIteration(P, R, gamma, epsilon=1e-12)
         vi.run()
         assert ours.optimal_actions[np.arange(m.n_states), list(vi.policy)].all()
         gap = np.asarray(vi.V) - ours.V
@@ -265,17 +267,17 @@ def test_pymdptoolbox_agrees_with_the_solvers(env_id, gamma):
 
 
 # ---------------------------------------------------------------------------- gymnasium's envs
-TAXI = "Taxi-v4" if "Taxi-v4" in gym.registry else "Taxi-v3"
+TAXI, CLIFF = newest_id("Taxi"), newest_id("CliffWalking")  # Taxi-v4, CliffWalking-v1 on 1.4
 TOY_TEXT = [
     pytest.param(TAXI, {}, 0.9, id=TAXI),
-    pytest.param("CliffWalking-v1", {}, 0.9, id="CliffWalking-v1"),
+    pytest.param(CLIFF, {}, 0.9, id=CLIFF),
     pytest.param(
         "CliffWalkingSlippery-v1",
         {},
         0.9,
         id="CliffWalkingSlippery-v1",
         marks=pytest.mark.skipif(
-            "CliffWalkingSlippery-v1" not in gym.registry, reason="gymnasium < 1.3"
+            "CliffWalkingSlippery-v1" not in gym.registry, reason="gymnasium < 1.2"
         ),
     ),
     pytest.param("FrozenLake-v1", {"map_name": "8x8"}, 0.95, id="FrozenLake-v1-8x8"),

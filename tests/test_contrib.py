@@ -264,3 +264,23 @@ learning_starts = 100
     refused = r"^s.toml:10: maskable-ppo has no hyperparameter 'use_sde'"
     with pytest.raises(SweepError, match=refused):
         parse_sweep(text.replace("batch_size = 128", "use_sde = true"), source="s.toml")
+
+
+# ------------------------------------------------------------------ shipped entries
+@pytest.mark.slow
+def test_the_shipped_maskable_ppo_entry_goes_through_the_fire():
+    # seed 1 of the shipped ThreeStateMDP entry at γ = 0.95, optimal from 56k of its 100k
+    # steps (docs/guides/sb3.md). Its step size, clip range and entropy bonus are constant,
+    # so a 60k budget runs the first 60k steps of the full run exactly, in 60% of its time
+    from baselines.config import load_hyperparams
+
+    entry = load_hyperparams("maskable-ppo", THREE)
+    assert not any(isinstance(entry[k], str) for k in ("learning_rate", "clip_range"))
+    r = compare(THREE, algo="maskable-ppo", gamma=0.95, seed=1, timesteps=60_000,
+                eval_freq=6000)  # fmt: skip
+    m = r.metrics
+    assert m["reached_optimum"], m
+    assert m["policy_agreement"] == 1.0 and m["normalized_score"] == pytest.approx(1.0)
+    assert m["normalized_score_stochastic"] >= 0.99
+    probs = r.judgement.arrays["probs"]
+    assert probs[1, 2] > 0.5 and probs[1, 1] == 0.0  # s1: through the fire; a1 is masked

@@ -46,10 +46,13 @@ RLBasics/ThreeStateMDP-v0:
 
 # Tic-tac-toe against the random opponent (γ = 1; the exact optimum wins 191/192, opening
 # in a corner; the centre wins 95/96). A table (net_arch=[]) of move preferences, Monte
-# Carlo advantages (gae_lambda 1: the return is the game's result). Measured, seed 0:
-# at 200k steps the greedy policy wins 95/96 (it opens in the centre, optimal in 99% of
-# the positions it reaches), the stochastic one 0.984; the issue's 16k steps gave 0.904.
-# The corner's edge over the centre, 1/192, is what PPO does not resolve in this budget.
+# Carlo advantages (gae_lambda 1: the return is the game's result). Not at the optimum:
+# measured at 200k steps, seeds 0 and 1 both open in the centre and then play optimally in
+# 99% of the positions they reach (greedy P(win) 95/96, normalised score 0.9873; their
+# stochastic policies win 0.984); the issue's 16k steps gave 0.904. The corner's
+# edge over the centre, 1/192, is what PPO does not resolve here. Not better (seed 0):
+# lin_0.01 over 100k (P(win) 0.984), clip 0.1 with a constant step size (95/96 again),
+# plus an entropy bonus (0.987), SGD (0.958).
 RLBasics/TicTacToe-v0:
   n_timesteps: !!float 200000
   policy: 'MlpPolicy'

@@ -139,7 +139,8 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--algo",
         default="dqn",
-        help="dqn (default), ppo, a2c (Stable-Baselines3) or a tabular learner: mc, "
+        help="dqn (default), ppo, a2c (Stable-Baselines3), maskable-ppo, qrdqn (sb3-contrib) "
+        "or a tabular learner: mc, "
         "mc-every-visit, mc-es, mc-control, td0, n-step-td, sarsa, q-learning, q-learning-f, "
         "afterstate-td (tic-tac-toe)",
     )

@@ -5,6 +5,7 @@ import shutil
 import tempfile
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 # torch keeps a compile cache in the system temp dir; give it a folder this run owns
@@ -33,3 +34,18 @@ def newest_id(name: str) -> str:
     ids = [i for i in gym.registry if re.fullmatch(rf"{name}-v\d+", i)]
     assert ids, f"gymnasium registers no {name}"
     return max(ids, key=lambda i: int(i.rsplit("-v", 1)[1]))
+
+
+def reached_states(m) -> np.ndarray:
+    """The states an episode of the tabular model ``m`` can reach from its start, by a plain
+    fixed point written here (independent of rl_envs.solvers.graph). Taxi's table also lists
+    states after a delivery, from which a move re-enters a "delivered" state without
+    terminating; no episode gets there."""
+    edges = np.asarray(m.P > 0).any(axis=1) & ~m.terminal[:, None]
+    seen = m.initial > 0
+    for _ in range(m.n_states):
+        grown = seen | (seen @ edges)
+        if (grown == seen).all():
+            break
+        seen = grown
+    return seen

@@ -8,7 +8,7 @@ import pytest
 
 from rl_envs import TabularModel
 from rl_envs.solvers import policy_evaluation, policy_iteration, q_value_iteration, value_iteration
-from tests.conftest import newest_id
+from tests.conftest import newest_id, reached_states
 
 
 def _chain(**overrides):
@@ -160,14 +160,7 @@ def test_from_toy_text_matches_an_independent_reference(env_id, gamma):
     # compare on the non-terminal states an episode can reach: Taxi's table also describes
     # states after delivery, from which a move re-enters a "delivered" state without
     # terminating; no episode gets there
-    edges = (m.P > 0).any(axis=1) & ~m.terminal[:, None]
-    seen = m.initial > 0
-    for _ in range(m.n_states):
-        grown = seen | (seen @ edges)
-        if (grown == seen).all():
-            break
-        seen = grown
-    live = seen & ~m.terminal
+    live = reached_states(m) & ~m.terminal
     assert live.sum() > 0.5 * m.n_states
     np.testing.assert_allclose(ours[live], ref[live], atol=1e-12)
 

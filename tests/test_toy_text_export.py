@@ -17,7 +17,7 @@ import scipy.sparse
 import rl_envs  # noqa: F401  (registers the ids)
 from rl_envs.model import TabularModel, toy_text_bytes
 from rl_envs.solvers import policy_iteration, value_iteration
-from tests.conftest import newest_id
+from tests.conftest import newest_id, reached_states
 
 
 def _table_env(table, model: TabularModel) -> types.SimpleNamespace:
@@ -284,26 +284,13 @@ TOY_TEXT = [
 ]
 
 
-def _reached(m: TabularModel) -> np.ndarray:
-    """The states an episode can reach from the start (Taxi's table also lists states after a
-    delivery, from which a move re-enters a "delivered" state without terminating)."""
-    edges = np.asarray(m.P > 0).any(axis=1) & ~m.terminal[:, None]
-    seen = m.initial > 0
-    for _ in range(m.n_states):
-        grown = seen | (seen @ edges)
-        if (grown == seen).all():
-            break
-        seen = grown
-    return seen
-
-
 @pytest.mark.parametrize(("env_id", "kwargs", "gamma"), TOY_TEXT)
 def test_from_toy_text_on_gymnasiums_envs(env_id, kwargs, gamma):
     env = gym.make(env_id, **kwargs)
     m = TabularModel.from_toy_text(env)
     table = env.unwrapped.P
     assert (m.n_states, m.n_actions) == (len(table), len(table[0]))
-    live = _reached(m) & ~m.terminal
+    live = reached_states(m) & ~m.terminal
     assert live.sum() > 0.5 * m.n_states
     # the exact optimum equals value iteration straight over gymnasium's own table
     np.testing.assert_allclose(

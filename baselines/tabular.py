@@ -317,16 +317,40 @@ def mc_prediction(
             if terminated or truncated:
                 break
         usable = _usable(run.gamma, tail_tol, len(states), truncated and not terminated)
-        first = _first_visits(states) if first_visit else None
-        G = 0.0
-        for i in range(len(states) - 1, -1, -1):
-            G = run.gamma * G + rewards[i]
-            if i < usable and (first is None or first[states[i]] == i):
-                x = states[i]
-                N[x] += 1
-                V[x] += (G - V[x]) * (1.0 / N[x] if alpha is None else alpha)
+        _mc_backup(V, N, states, rewards, run.gamma, usable, first_visit, alpha)
     run.report(lambda: _learned(None, V, pi), force=True)
     return run.result("mc" if first_visit else "mc-every-visit", V=V, policy=pi)
+
+
+def _mc_backup(
+    table: NDArray[np.float64],
+    counts: NDArray[np.float64],
+    keys: list,
+    rewards: list[float],
+    gamma: float,
+    usable: int,
+    first_visit: bool,
+    alpha: float | None,
+    *,
+    average: bool = True,
+) -> None:
+    """One episode's Monte Carlo updates of ``table`` (``V`` by state, ``Q`` by ``(s, a)``):
+    the returns ``G_i = r_i + γ G_{i+1}`` from the last step back, each used at the first
+    (or every) visit of its key among the first ``usable`` steps. ``alpha=None``: the sample
+    average (``average=True`` multiplies by ``1/N``, as MC prediction does; ``False`` divides
+    by ``N``, as MC control does); a number: constant-α. The batched learners
+    (:mod:`baselines.batched`) call it for each seed's episode, so both share one rule."""
+    first = _first_visits(keys) if first_visit else None
+    G = 0.0
+    for i in range(len(keys) - 1, -1, -1):
+        G = gamma * G + rewards[i]
+        if i < usable and (first is None or first[keys[i]] == i):
+            x = keys[i]
+            counts[x] += 1
+            if not average:
+                table[x] += (G - table[x]) / counts[x]
+            else:
+                table[x] += (G - table[x]) * (1.0 / counts[x] if alpha is None else alpha)
 
 
 def _first_visits(keys: list) -> dict:
@@ -386,14 +410,7 @@ def mc_control(
                 break
             s, a = t, run.epsilon_greedy(Q[t], available, epsilon)
         usable = _usable(run.gamma, tail_tol, len(pairs), truncated and not terminated)
-        first = _first_visits(pairs) if first_visit else None
-        G = 0.0
-        for i in range(len(pairs) - 1, -1, -1):
-            G = run.gamma * G + rewards[i]
-            if i < usable and (first is None or first[pairs[i]] == i):
-                x, u = pairs[i]
-                N[x, u] += 1
-                Q[x, u] += (G - Q[x, u]) / N[x, u]
+        _mc_backup(Q, N, pairs, rewards, run.gamma, usable, first_visit, None, average=False)
     run.report(lambda: _learned(Q, None, None), force=True)
     return run.result("mc-es" if exploring_starts else "mc-control", Q=Q)
 

@@ -521,6 +521,19 @@ class TabularVectorEnv(_BatchedEnv):
         return out
 
     def _reset(self, rows: NDArray[np.intp], options: dict | None) -> dict[str, NDArray]:
+        states = None if options is None else options.get("state")
+        if isinstance(states, np.ndarray) and states.ndim > 0:
+            # one start state per copy (Monte Carlo ES over many seeds): an extension of
+            # SyncVectorEnv, which would hand the whole array to every copy
+            if states.shape != (self.num_envs,) or states.dtype.kind not in "iu":
+                raise ValueError(
+                    f"options['state'] must be one state or {self.num_envs} integer states "
+                    f"(one per copy), got an array of shape {states.shape} and dtype "
+                    f"{states.dtype}"
+                )
+            for i in rows:  # each validated as the single env validates its own
+                self.s[i] = self.single.start_state({**options, "state": int(states[i])})
+            return self._info(rows, np.ones(rows.size))
         start = self.single.start_state(options)
         if start is not None:
             self.s[rows] = start

@@ -53,6 +53,7 @@ LAYERS: dict[str, int] = {
     "baselines.plan": 15,
     "baselines.training": 16,
     "baselines.plots": 17,
+    "baselines.batched": 17,  # imports training (judging); compare and sweeps call it
     "baselines.compare": 18,
     "baselines.geron": 19,
     "baselines.sweep.lines": 19,  # the sweep package, bottom up

@@ -1,0 +1,193 @@
+"""The batched learners: per seed, exactly the single learner's run for that seed (tables,
+visits, episode counts, every callback snapshot), on every tabular env; their random numbers
+exactly numpy's; their comparisons exactly compare's."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import rl_envs
+from baselines import compare
+from baselines.batched import BATCHED, _Draws, batched_learn, batched_runs
+from baselines.tabular import LEARNERS
+from rl_envs.envs import TabularEnv
+
+TABULAR = [i for i in rl_envs.ENV_IDS if isinstance(gym.make(i).unwrapped, TabularEnv)]
+MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG64's 128-bit multiplier
+
+
+def _single(env_id, algo, seed, steps, eval_freq, env_kwargs=None, **kwargs):
+    snaps = []
+
+    def callback(t, learned):
+        table = learned.Q if learned.Q is not None else learned.V
+        snaps.append((t, table.copy()))
+
+    result = LEARNERS[algo](
+        gym.make(env_id, **(env_kwargs or {})),
+        steps=steps,
+        rng=np.random.default_rng(seed),
+        callback=callback,
+        eval_freq=eval_freq,
+        **kwargs,
+    )
+    return result, snaps
+
+
+def _assert_equal_runs(env_id, algo, seeds, steps, eval_freq, env_kwargs=None, **kwargs):
+    snaps = {i: [] for i in range(len(seeds))}
+
+    def callback(i, t, learned):
+        table = learned.Q if learned.Q is not None else learned.V
+        snaps[i].append((t, table.copy()))
+
+    batch = batched_learn(
+        env_id,
+        algo,
+        seeds,
+        steps=steps,
+        callback=callback,
+        eval_freq=eval_freq,
+        env_kwargs=env_kwargs,
+        **kwargs,
+    )
+    assert len(batch) == len(seeds)
+    for i, seed in enumerate(seeds):
+        one, one_snaps = _single(env_id, algo, seed, steps, eval_freq, env_kwargs, **kwargs)
+        got = batch[i]
+        assert got.algo == one.algo
+        for name in ("Q", "V", "policy", "visits"):
+            a, b = getattr(one, name), getattr(got, name)
+            assert (a is None) == (b is None), name
+            if a is not None:
+                assert a.dtype == b.dtype and np.array_equal(a, b), (name, seed)
+        assert (got.steps, got.episodes) == (one.steps, one.episodes)
+        assert [t for t, _ in snaps[i]] == [t for t, _ in one_snaps]
+        assert all(np.array_equal(a, b) for (_, a), (_, b) in zip(snaps[i], one_snaps, strict=True))
+    return batch
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", TABULAR)
+@pytest.mark.parametrize("algo", list(BATCHED))
+def test_every_seed_equals_its_single_run_on_every_env(env_id, algo):
+    # 1000 steps: many episodes ending at different times per seed, every seed's
+    # exploration and ties; snapshots every 200 steps, as compare's callback takes them
+    batch = _assert_equal_runs(env_id, algo, [0, 7], 1000, 200)
+    # the seeds differ (they are not one run copied)
+    tables = [r.Q if r.Q is not None else r.V for r in batch]
+    assert not np.array_equal(tables[0], tables[1])
+
+
+@pytest.mark.parametrize(
+    ("env_id", "algo", "kwargs"),
+    [
+        ("RLBasics/CliffRoom-v0", "q-learning", {"epsilon": 0.5, "epsilon_final": 0.05,
+                                                  "epsilon_decay_steps": 700, "alpha_decay": 0.1}),
+        ("RLBasics/GridWorld-v0", "sarsa", {"epsilon": 1.0, "epsilon_final": 0.0,
+                                            "epsilon_decay_steps": 1000, "alpha": 0.2}),
+        ("RLBasics/RobotRoom-v0", "q-learning-f", {"kappa": 5.0, "epsilon": 0.0}),
+        ("RLBasics/RecyclingRobot-v0", "n-step-td", {"n": 3, "alpha_decay": 0.0}),
+        ("RLBasics/GridWorld-v0", "mc", {"alpha": 0.1, "tail_tol": 0.05}),
+        ("RLBasics/GridWorld-v0", "mc-every-visit", {"policy": np.full(25, 2)}),
+        ("RLBasics/ThreeStateMDP-v0", "mc-control", {"first_visit": False, "epsilon": 0.3}),
+        ("RLBasics/CliffRoom-v0", "td0", {"gamma": 0.5}),
+    ],
+)  # fmt: skip
+def test_hyperparameters_reach_the_batch_as_the_single_learner_takes_them(env_id, algo, kwargs):
+    _assert_equal_runs(env_id, algo, [3, 4], 2000, 300, **kwargs)
+
+
+def test_env_kwargs_and_a_budget_that_is_not_a_multiple_of_eval_freq():
+    kwargs = {"desc": ["S..+", ".#.-", "...."]}
+    _assert_equal_runs("RLBasics/RobotRoom-v0", "q-learning", [0, 5], 1234, 500, env_kwargs=kwargs)
+    _assert_equal_runs("RLBasics/RobotRoom-v0", "mc-es", [2], 777, 100, env_kwargs=kwargs)
+
+
+def test_one_seed_and_repeated_seeds():
+    a, b = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4, 4], steps=500)
+    (c,) = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4], steps=500)
+    assert np.array_equal(a.Q, b.Q) and np.array_equal(a.Q, c.Q)
+
+
+# ---------------------------------------------------------------- the random numbers
+def _primed(raw: int) -> np.random.Generator:
+    """A PCG64 generator whose next raw output is ``raw`` (state chosen so: hi = 0)."""
+    bg = np.random.PCG64(0)
+    inc = 2 * 12345 + 1
+    pre = ((raw - inc) * pow(MULT, -1, 2**128)) % 2**128
+    state = bg.state
+    state["state"] = {"state": pre, "inc": inc}
+    state["has_uint32"], state["uinteger"] = 0, 0
+    bg.state = state
+    return np.random.Generator(bg)
+
+
+def test_draws_equal_numpy_for_any_mix_of_calls():
+    rng = np.random.default_rng(123)
+    n, calls = 16, 3000
+    kinds = rng.integers(0, 3, (calls, n))  # 0: random(), 1: integers(k), 2: nothing
+    ks = rng.integers(1, 10, (calls, n))
+    ks[::7] = 1  # integers(1) draws nothing
+    seeds = list(range(100, 100 + n))
+    refs = [np.random.default_rng(s) for s in seeds]
+    draws = _Draws([np.random.default_rng(s) for s in seeds], block=64)  # many refills
+    for c in range(calls):
+        kind, k = kinds[c], ks[c].astype(np.uint64)
+        u = draws.random(kind == 0)
+        j = draws.below(k, (kind == 1) & (k > 1))
+        for i, ref in enumerate(refs):
+            if kind[i] == 0:
+                assert u[i] == ref.random()
+            elif kind[i] == 1:
+                assert int(j[i]) == ref.integers(int(k[i]))
+    assert draws.seed63() == [int(r.integers(2**63)) for r in refs]
+
+
+def test_lemire_rejection_is_numpy_s():
+    # low half 0: integers(3) rejects it (0 < (2^32 - 3) % 3 = 1) and uses the high half
+    raw = 0xF0000000_00000000
+    expected = _primed(raw).integers(3)
+    assert expected == (0xF0000000 * 3) >> 32 == 2  # the rejected draw would give 0
+    draws = _Draws([_primed(raw)])
+    assert int(draws.below(np.array([3], np.uint64), np.array([True]))[0]) == expected
+
+
+# ---------------------------------------------------------------- the comparisons
+def test_batched_runs_equal_compare_but_the_wall_time():
+    seeds = [0, 3]
+    got = batched_runs("RLBasics/CliffRoom-v0", "q-learning", seeds, timesteps=3000)
+    for seed, c in zip(seeds, got, strict=True):
+        want = compare("RLBasics/CliffRoom-v0", algo="q-learning", seed=seed, timesteps=3000)
+        a, b = want.to_dict(), c.to_dict()
+        a.pop("wall_seconds"), b.pop("wall_seconds")
+        assert a == b
+        assert c.report == want.report
+
+
+def test_batched_runs_judge_masked_and_prediction_envs_as_compare():
+    for env_id, algo in [("RLBasics/TicTacToe-v0", "q-learning"), ("RLBasics/GridWorld-v0", "td0")]:
+        (c,) = batched_runs(env_id, algo, [1], timesteps=1000, eval_freq=250)
+        want = compare(env_id, algo=algo, seed=1, timesteps=1000, eval_freq=250)
+        a, b = want.to_dict(), c.to_dict()
+        a.pop("wall_seconds"), b.pop("wall_seconds")
+        assert a == b
+
+
+# ---------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    ("args", "kwargs", "error", "match"),
+    [
+        (("RLBasics/GridWorld-v0", "afterstate-td", [0]), {}, ValueError, "algo must be one of"),
+        (("RLBasics/GridWorld-v0", "q-learning", []), {}, ValueError, "at least one seed"),
+        (("RLBasics/GridWorld-v0", "q-learning", [-1]), {}, ValueError, "seeds"),
+        (("RLBasics/GridWorld-v0", "q-learning", [0]), {"alpha": 2.0}, ValueError, "alpha"),
+        (("RLBasics/GridWorld-v0", "q-learning", [0]), {"lr": 0.1}, TypeError, "lr"),
+        (("RLBasics/GridWorld-v0", "mc-es", [0]), {"exploring_starts": False}, TypeError,
+         "exploring_starts"),
+        (("RLBasics/KArmedBandit-v0", "q-learning", [0]), {}, TypeError, "tabular env"),
+    ],
+)  # fmt: skip
+def test_bad_arguments_are_named(args, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        batched_learn(*args, steps=100, **kwargs)

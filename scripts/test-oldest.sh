@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The truth layer (rl_envs: envs, model, solvers) on the OLDEST gymnasium pyproject.toml allows.
-# Builds .venv-oldest (the package alone, gymnasium==$OLDEST, pytest, hypothesis: no SB3, no
-# torch) and runs the TESTS below in it. Usage: bash scripts/test-oldest.sh [PYTEST ARGS]
+# Builds .venv-oldest (the package alone, gymnasium==$OLDEST, pytest, pytest-xdist, hypothesis:
+# no SB3, no torch) and runs the TESTS below in it, a file per worker as scripts/test.sh does.
+# Usage: bash scripts/test-oldest.sh [PYTEST ARGS]
 # tests/test_oldest_selection.py checks that TESTS is every test file importing nothing beyond
 # the package's own dependencies, and that OLDEST is pyproject's lower bound for gymnasium.
 set -euo pipefail
@@ -39,8 +40,8 @@ start=$SECONDS
 [ -x .venv-oldest/bin/python ] || python3 -m venv .venv-oldest
 .venv-oldest/bin/python -m pip install --quiet --upgrade "pip>=24"
 .venv-oldest/bin/python -m pip install --quiet -c constraints.txt -e . \
-    "gymnasium==$OLDEST" "pytest>=8" "hypothesis>=6.100"
+    "gymnasium==$OLDEST" "pytest>=8" "pytest-xdist>=3.5" "hypothesis>=6.100"
 .venv-oldest/bin/python -c "import gymnasium; print('.venv-oldest: gymnasium', gymnasium.__version__)"
 echo ".venv-oldest ready in $((SECONDS - start)) s"
 
-.venv-oldest/bin/python -m pytest "${TESTS[@]}" "$@"
+.venv-oldest/bin/python -m pytest -n auto --maxprocesses 4 --dist loadfile "${TESTS[@]}" "$@"

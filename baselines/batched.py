@@ -126,6 +126,7 @@ class _Draws:
         self.start = np.arange(self.n) * block
         self.cur = self.start + block  # each row's next raw output, as a flat index
         self.ahead = block  # an upper bound on how far into its block any row is
+        self.few = 12  # at most this many rows drawing integers: one at a time
 
     def _room(self, k: int) -> None:
         """Make sure every row has ``k`` unread raw outputs."""
@@ -151,8 +152,12 @@ class _Draws:
         """``rng.integers(n)`` for the rows in ``need`` (their ``n >= 2``, a uint64 array);
         elsewhere some number in ``0..n-1`` (0 where ``n == 1``), drawn from nothing."""
         self._room(1)
+        rows = np.flatnonzero(need)
+        if rows.size <= self.few:
+            self.ahead += 1
+            return self._below_few(n, rows)
         h = self.has32
-        fresh = need & ~h
+        fresh = need > h  # needs a 32-bit number and has none kept: a fresh raw output
         x = self.flat.take(self.cur)
         v = np.where(h, self.u32, x & _M32)
         self.u32 = np.where(fresh, x >> _U32, self.u32)
@@ -163,6 +168,19 @@ class _Draws:
         if ((m & _M32) < n).any():  # only then can it fall under the threshold, < n
             m = self._reject(m, n, need & ((m & _M32) < n))
         return m >> _U32
+
+    def _below_few(self, n: NDArray[np.uint64], rows: NDArray[np.intp]) -> NDArray[np.uint64]:
+        """:meth:`below` one row at a time: cheaper when few rows draw."""
+        out = np.zeros(self.n, np.uint64)
+        for i in rows.tolist():
+            k = int(n[i])
+            prod = self._next32(i, first=True) * k
+            if prod & 0xFFFFFFFF < k:  # only then can it fall under the threshold, < k
+                threshold = (2**32 - k) % k
+                while prod & 0xFFFFFFFF < threshold:
+                    prod = self._next32(i) * k
+            out[i] = prod >> 32
+        return out
 
     def _reject(self, m: NDArray[np.uint64], n: NDArray[np.uint64], rows: NDArray) -> NDArray:
         """Lemire's rejection step for the (rare) rows whose product may be biased."""
@@ -176,14 +194,17 @@ class _Draws:
             m[i] = prod
         return m
 
-    def _next32(self, i: int) -> int:
+    def _next32(self, i: int, first: bool = False) -> int:
+        """Row ``i``'s next 32-bit number (``first``: its first of this call, for which
+        :meth:`below` has made room)."""
         if self.has32[i]:
             self.has32[i] = False
             return int(self.u32[i])
-        self._room(1)
+        if not first:
+            self._room(1)
+            self.ahead += 1
         x = int(self.flat[self.cur[i]])
         self.cur[i] += 1
-        self.ahead += 1
         self.has32[i] = True
         self.u32[i] = x >> 32
         return x & 0xFFFFFFFF
@@ -193,8 +214,16 @@ class _Draws:
         return (self.raw(live) >> _U11) * (1.0 / _TWO53)
 
     def below_eps(self, eps: float | NDArray, live: NDArray[np.bool_]) -> NDArray[np.bool_]:
-        """``rng.random() < eps``, exactly: the top 53 bits against ``eps · 2^53``."""
-        return (self.raw(live) >> _U11) < np.multiply(eps, _TWO53)
+        """``rng.random() < eps``, exactly: ``random()`` is ``j · 2^-53`` for the top 53 bits
+        ``j`` of a raw output ``x``, so it is below ``eps`` where ``j < eps · 2^53``, that is
+        where ``x < ceil(eps · 2^53) · 2^11`` (one comparison of the raw outputs)."""
+        x = self.raw(live)
+        if isinstance(eps, np.ndarray):
+            return (x >> _U11) < eps * _TWO53
+        bound = math.ceil(eps * _TWO53) << 11
+        if bound >= 2**64:
+            return np.ones(self.n, bool)
+        return x < np.uint64(bound)
 
     def seed63(self) -> list[int]:
         """``rng.integers(2**63)`` of every row (the env seed of a learner's first reset)."""
@@ -218,14 +247,17 @@ class _Greedy:
         self.draws = draws
         codes = np.arange(2**A)
         bits = (codes[:, None] >> np.arange(A)) & 1  # (codes, A)
-        self.size = bits.sum(axis=1).astype(np.uint64)
-        kth = np.zeros((2**A, A), np.int64)  # kth[c, k]: the k-th action in set c
+        # a set c is looked up at c·A: kth[c·A + k] is its k-th action, size[c·A] its size
+        kth = np.zeros((2**A, A), np.int64)
+        size = np.zeros((2**A, A), np.uint64)
         for c in range(2**A):
             members = np.flatnonzero(bits[c])
             kth[c, : members.size] = members
-        self.kth = kth.reshape(-1)
-        self.weights = (1 << np.arange(A)).astype(np.int64)
-        self.state_code = action_mask.astype(np.int64) @ self.weights  # available, per state
+            size[c] = members.size
+        self.kth, self.size = kth.reshape(-1), size.reshape(-1)
+        self.weights = (A << np.arange(A)).astype(np.uint64)  # A · 2^a
+        self.state_code = action_mask.astype(np.uint64) @ self.weights  # available, per state
+        self.all_code = np.uint64(A * (2**A - 1))
         self.masked = not action_mask.all()
 
     def __call__(
@@ -242,10 +274,10 @@ class _Greedy:
         if available is not None:
             values = np.where(available, values, -np.inf)
         ties = self.weights @ (values == values.max(axis=0))
-        code = np.where(explore, self.state_code[t], ties)
+        code = np.where(explore, self.state_code[t] if self.masked else self.all_code, ties)
         n = self.size[code]
         k = self.draws.below(n, live & (n > 1))
-        return self.kth[code * self.A + k.astype(np.int64)]
+        return self.kth[code + k]
 
 
 # ---------------------------------------------------------------------------- lockstep
@@ -334,7 +366,9 @@ class _Lockstep:
         go = ~self.ended if self.all_live else self.live & ~self.ended
         obs, r, terminated, truncated, info = self.envs.step(a)
         here = a * self.NS + (self.rowS + s)
-        self._visits[here] += go
+        count = self._visits.take(here) + go
+        self._visits[here] = count
+        self.count = count  # the visits of each run's (s, a), this one included
         self.t += go
         self.calls += 1
         if self.calls >= self.budget:  # runs may be taking their last steps
@@ -472,7 +506,7 @@ def _sarsa(
         a_next = greedy(QT.take(rt, axis=1), t, avail, _eps(sched, run.t), go | run.live)
         target = np.where(terminated, r, r + g * flat.take(a_next * NS + rt))
         q = flat.take(here)
-        flat[here] = np.where(go, q + lr.take(run._visits.take(here)) * (target - q), q)
+        flat[here] = np.where(go, q + lr.take(run.count) * (target - q), q)
         if run.callback is not None:
             run.report(read, go)
         s, a = t, a_next
@@ -521,7 +555,7 @@ def _q_learning(
             best = np.where(available.T, best, -np.inf)
         target = np.where(terminated, r, r + g * best.max(axis=0))
         q = flat.take(here)
-        flat[here] = np.where(go, q + lr.take(run._visits.take(here)) * (target - q), q)
+        flat[here] = np.where(go, q + lr.take(run.count) * (target - q), q)
         if run.callback is not None:
             run.report(read, go)
         choosing = ~run.ended if run.all_live else run.live & ~run.ended

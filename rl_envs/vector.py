@@ -65,13 +65,14 @@ class _Streams:
     would return (numpy's generators produce the same stream in blocks as one at a time).
 
     While every copy has used its block equally far (the usual case: one draw per copy per
-    step), ``common`` is that position and :meth:`take_one_each` is a column view."""
+    step), ``common`` is that position and :meth:`take_one_each` is a row of ``cols``, the
+    blocks stored copy by column so that the next number of every copy is contiguous."""
 
     def __init__(self, n: int, draw: Callable[[np.random.Generator, int], NDArray], block: int):
         self.draw = draw
         self.block = block
         self.generators: list[np.random.Generator | None] = [None] * n
-        self.buffer = np.zeros((n, block))
+        self.cols = np.zeros((block, n))  # cols[j, i]: copy i's j-th number of its block
         self.pos = np.full(n, block)
         self.common: int | None = block
 
@@ -89,24 +90,25 @@ class _Streams:
             self.pos[i] = self.block
 
     def _refill(self, i: int, start: int) -> None:
-        tail = self.buffer[i, start:].copy()  # keep the unused tail, then fresh draws
+        tail = self.cols[start:, i].copy()  # keep the unused tail, then fresh draws
         gen = self.generators[i]
         if gen is None:
             raise ResetNeeded("call reset() before step()")
-        self.buffer[i, : tail.size] = tail
-        self.buffer[i, tail.size :] = self.draw(gen, self.block - tail.size)
+        self.cols[: tail.size, i] = tail
+        self.cols[tail.size :, i] = self.draw(gen, self.block - tail.size)
 
     def take_one_each(self) -> NDArray[np.float64]:
         """The next number of every copy, ``(n,)``."""
         c = self.common
         if c is None:
             return self.take(np.arange(len(self.generators)), 1)[:, 0]
-        if c == self.block:
-            for i in range(len(self.generators)):
-                self._refill(i, self.block)
+        if c == self.block:  # every copy's block is used up: new blocks, all at once
+            if any(g is None for g in self.generators):
+                raise ResetNeeded("call reset() before step()")
+            self.cols[:] = np.stack([self.draw(g, self.block) for g in self.generators], 1)
             c = 0
         self.common = c + 1
-        return self.buffer[:, c]
+        return self.cols[c]
 
     def skip_one_each(self) -> None:
         """Every copy uses up its next number without looking at it."""
@@ -124,13 +126,18 @@ class _Streams:
         start = self.pos[rows]
         self.pos[rows] += n
         out = (
-            self.buffer[rows, start][:, None]
+            self.cols[start, rows][:, None]
             if n == 1
-            else self.buffer[rows[:, None], start[:, None] + np.arange(n)]
+            else self.cols[start[:, None] + np.arange(n), rows[:, None]]
         )
         if (self.pos == self.pos[0]).all():
             self.common = int(self.pos[0])
         return out
+
+
+# the ufuncs' own reductions: ndarray.max()/.any() add a Python wrapper (numpy/_core/_methods)
+_max = np.maximum.reduce
+_any = np.logical_or.reduce
 
 
 def _seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
@@ -462,13 +469,13 @@ class TabularVectorEnv(_BatchedEnv):
         a = actions
         if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != (self.num_envs,):
             a = _check_actions(a, self.num_envs, self._A)
-        elif a.view(np.uint64).max() >= self._A:  # negative actions wrap to huge ones
+        elif _max(a.view(np.uint64)) >= self._A:  # negative actions wrap to huge ones
             _check_actions(a, self.num_envs, self._A)  # raises, naming the copy
         back = self.needs_reset
-        resets = back.any()
+        resets = _any(back)
         row = self.s * self._A + a
         if resets and self._reset_row is not None:
-            row[back] = self._reset_row
+            row = np.where(back, self._reset_row, row)
         if self._K == 1 and (self._reset_row is not None or not resets):
             self.streams.skip_one_each()  # one successor per row: the draw decides nothing
         else:
@@ -477,12 +484,11 @@ class TabularVectorEnv(_BatchedEnv):
             idx = row
         else:  # k = how many cumulative probabilities are <= u (searchsorted, "right")
             if self._cdf_cols is not None:  # a few successors: one gather per column
-                k = self._cdf_cols[0][row] <= u
-                k = k.astype(np.int64)
+                k = (self._cdf_cols[0][row] <= u).view(np.int8)
                 for col in self._cdf_cols[1:]:
-                    k += col[row] <= u
+                    k = k + (col[row] <= u).view(np.int8)
             else:
-                k = (self._cdf_rows[row] > u[:, None]).argmax(axis=1)
+                k = (self._cdf_rows.take(row, axis=0) > u[:, None]).argmax(axis=1)
             idx = row * self._K + k
         t = self._next_flat[idx]
         reward = self._rew_flat[idx]
@@ -507,7 +513,7 @@ class TabularVectorEnv(_BatchedEnv):
         self.s = t
         info = {"prob": prob, "_prob": self._everyone}
         if self.tables.masked:
-            info["action_mask"] = self.tables.action_mask[t]
+            info["action_mask"] = self.tables.action_mask.take(t, axis=0)
             info["_action_mask"] = self._everyone
         return t.copy(), reward, terminated, truncated, info
 

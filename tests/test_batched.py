@@ -123,7 +123,8 @@ def _primed(raw: int) -> np.random.Generator:
     return np.random.Generator(bg)
 
 
-def test_draws_equal_numpy_for_any_mix_of_calls():
+@pytest.mark.parametrize("few", [0, 12, 100])  # integers row by row, vectorised, or both
+def test_draws_equal_numpy_for_any_mix_of_calls(few):
     rng = np.random.default_rng(123)
     n, calls = 16, 3000
     kinds = rng.integers(0, 3, (calls, n))  # 0: random(), 1: integers(k), 2: nothing
@@ -132,6 +133,7 @@ def test_draws_equal_numpy_for_any_mix_of_calls():
     seeds = list(range(100, 100 + n))
     refs = [np.random.default_rng(s) for s in seeds]
     draws = _Draws([np.random.default_rng(s) for s in seeds], block=64)  # many refills
+    draws.few = few
     for c in range(calls):
         kind, k = kinds[c], ks[c].astype(np.uint64)
         u = draws.random(kind == 0)
@@ -149,8 +151,10 @@ def test_lemire_rejection_is_numpy_s():
     raw = 0xF0000000_00000000
     expected = _primed(raw).integers(3)
     assert expected == (0xF0000000 * 3) >> 32 == 2  # the rejected draw would give 0
-    draws = _Draws([_primed(raw)])
-    assert int(draws.below(np.array([3], np.uint64), np.array([True]))[0]) == expected
+    for few in (0, 1):  # the vectorised path and the row-by-row one
+        draws = _Draws([_primed(raw)])
+        draws.few = few
+        assert int(draws.below(np.array([3], np.uint64), np.array([True]))[0]) == expected
 
 
 # ---------------------------------------------------------------- the comparisons

@@ -61,6 +61,7 @@ nav:
       - The 10-armed testbed: guides/bandit.md
       - The LQ system: guides/lq.md
       - Géron's MDP and chain: guides/geron.md
+      - Géron's REINFORCE: guides/reinforce.md
       - Tic-tac-toe: guides/tic-tac-toe.md
       - Sweeps and reports: guides/sweeps.md
       - Large rooms: guides/large-rooms.md

@@ -5,13 +5,14 @@ the sweep check its files from one list. (Importing any ``baselines`` module sti
 ``baselines/__init__``, which loads ``compare``'s path: gymnasium and the env layer, not
 torch or SB3.) The
 functions behind the names live with their learners: :data:`baselines.tabular.LEARNERS`
-(keyed by :data:`TABULAR_NAMES`, in this order), :data:`baselines.sb3.SB3_ALGOS` and
-:data:`baselines.sb3.CONTRIB_ALGOS` (sb3-contrib's, imported only when one is built).
+(keyed by :data:`TABULAR_NAMES`, in this order), :data:`baselines.sb3.SB3_ALGOS`,
+:data:`baselines.sb3.CONTRIB_ALGOS` (sb3-contrib's, imported only when one is built) and
+:func:`baselines.reinforce.train_reinforce` (:data:`TORCH_NAMES`).
 """
 
 from __future__ import annotations
 
-__all__ = ["ALGOS", "CONTRIB_NAMES", "MASKED_NAMES", "SB3_NAMES", "TABULAR_NAMES"]
+__all__ = ["ALGOS", "CONTRIB_NAMES", "MASKED_NAMES", "SB3_NAMES", "TABULAR_NAMES", "TORCH_NAMES"]
 
 #: sb3-contrib's learners ``compare`` trains: MaskablePPO (rl-zoo3's ``ppo_mask``), PPO
 #: that samples from, and is read out on, the available actions only; QR-DQN, judged like
@@ -34,5 +35,10 @@ TABULAR_NAMES = (
     "q-learning-f",
     "afterstate-td",
 )
-#: Learners ``compare`` knows, by name: SB3's, then the lectures' tabular learners.
-ALGOS = SB3_NAMES + TABULAR_NAMES
+#: The package's own torch learners (:mod:`baselines.reinforce`: Géron's REINFORCE, deck
+#: 002): any env with Discrete actions, judged exactly on a tabular env and by seeded
+#: evaluation episodes on one without an exact model (CartPole).
+TORCH_NAMES = ("reinforce",)
+#: Learners ``compare`` knows, by name: SB3's, the lectures' tabular learners, then the
+#: package's torch learners.
+ALGOS = SB3_NAMES + TABULAR_NAMES + TORCH_NAMES

@@ -139,10 +139,10 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--algo",
         default="dqn",
-        help="dqn (default), ppo, a2c (Stable-Baselines3), maskable-ppo, qrdqn (sb3-contrib) "
-        "or a tabular learner: mc, "
+        help="dqn (default), ppo, a2c (Stable-Baselines3), maskable-ppo, qrdqn (sb3-contrib), "
+        "a tabular learner: mc, "
         "mc-every-visit, mc-es, mc-control, td0, n-step-td, sarsa, q-learning, q-learning-f, "
-        "afterstate-td (tic-tac-toe)",
+        "afterstate-td (tic-tac-toe), or reinforce (Géron's, torch; also on CartPole-v1)",
     )
     p.add_argument(
         "--timesteps",
@@ -294,6 +294,11 @@ def _add_bandit(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
+    if args.figure == "reinforce":
+        return _figure_reinforce(args)
+    if args.iterations is not None:
+        raise SystemExit("rlbasics figure: --iterations is for the reinforce figure")
+    args.env = args.env or "RLBasics/ThreeStateMDP-v0"
     with _needs_extra("figure", "baselines"):
         from baselines import plots
         from baselines.files import jsonable, to_json
@@ -346,13 +351,90 @@ def cmd_figure(args: argparse.Namespace) -> int:
     return 0
 
 
+def _figure_reinforce(args: argparse.Namespace) -> int:
+    """figure-reinforce.png/.json: Géron's REINFORCE (compare --algo reinforce) and SB3's
+    PPO (its defaults, γ = 0.99) on the same number of environment steps: the mean
+    training return of every 10 episodes against steps."""
+    with _needs_extra("figure", "baselines"):
+        from baselines import compare, plots
+        from baselines.files import to_json
+        from baselines.training import sb3_training_returns
+    env_id = args.env or "CartPole-v1"
+    out = _writable(args.out)
+    hyperparams = {} if args.iterations is None else {"n_iterations": args.iterations}
+    try:
+        result = compare(
+            env_id, algo="reinforce", seed=args.seed, hyperparams=hyperparams,
+            env_kwargs=dict(args.env_kwarg),
+        )  # fmt: skip
+        reinforce_curve = (
+            [r["timesteps"] for r in result.curve],
+            [r["return_train"] for r in result.curve],
+        )
+        ppo_curve = sb3_training_returns(
+            "ppo", env_id, result.timesteps_trained, seed=args.seed,
+            env_kwargs=result.env_kwargs,
+        )  # fmt: skip
+    except (ValueError, TypeError, OSError, RuntimeError) as exc:
+        raise SystemExit(f"rlbasics: {error_line(exc)}") from None
+    n = result.hyperparams["n_iterations"]
+    curves = {
+        f"REINFORCE (Géron's: {n} updates,\nγ = {result.gamma}, Nadam 0.01)": reinforce_curve,
+        "SB3 PPO (its defaults, γ = 0.99)": ppo_curve,
+    }
+    m = result.metrics
+    title = (
+        f"{env_id}: mean return of each 10 training episodes, "
+        f"{result.timesteps_trained} steps each, seed {args.seed}"
+    )
+    stem = "figure-reinforce"
+    _write(
+        out / f"{stem}.png",
+        lambda p: plots.reinforce_ppo_figure(
+            curves, p, title=title, return_max=m["return_max"],
+            cap=result.hyperparams["n_max_steps"],
+        ),
+    )  # fmt: skip
+    table = {
+        "env_id": env_id,
+        "seed": args.seed,
+        "steps": result.timesteps_trained,
+        "curves": [{"label": k, "x": x, "return": y} for k, (x, y) in curves.items()],
+        "reinforce": {k: m[k] for k in ("return_greedy", "return_stochastic", "return_max")},
+    }
+    text = to_json(table, indent=2)
+    _write(out / f"{stem}.json", lambda p: p.write_text(text + "\n"))
+    print(f"{title} (the last point of each curve)")
+    for name, (x, y) in zip(("REINFORCE", "SB3 PPO"), curves.values(), strict=True):
+        print(f"  {name:10s} {f'{y[-1]:.1f} at step {x[-1]}' if y else 'no 10 episodes ended'}")
+    print(
+        f"  REINFORCE evaluated: greedy {m['return_greedy']:.1f}, stochastic "
+        f"{m['return_stochastic']:.1f} of at most {m['return_max']:g} "
+        f"({m['eval_episodes']} episodes each)"
+    )
+    print(f"wrote {out}/: {stem}.png, {stem}.json")
+    return 0
+
+
 def _add_figure(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "figure",
-        help="Géron's Figure 18-9: exact error of Q-value iteration, Q-learning and DQN",
+        help="Géron's Figure 18-9: exact error of Q-value iteration, Q-learning and DQN; "
+        "reinforce: Géron's REINFORCE beside SB3 PPO on CartPole",
     )
-    p.add_argument("figure", choices=("18-9",))
-    p.add_argument("--env", default="RLBasics/ThreeStateMDP-v0", help="any tabular RLBasics env")
+    p.add_argument("figure", choices=("18-9", "reinforce"))
+    p.add_argument(
+        "--env",
+        default=None,
+        help="18-9: any tabular RLBasics env (default RLBasics/ThreeStateMDP-v0); "
+        "reinforce: an env with Discrete actions (default CartPole-v1)",
+    )
+    p.add_argument(
+        "--iterations",
+        type=count_type("iterations"),
+        default=None,
+        help="reinforce: REINFORCE's updates (Géron: 150); PPO gets as many steps",
+    )
     p.add_argument(
         "--sweeps",
         type=count_type("sweeps"),
@@ -380,7 +462,7 @@ def _add_figure(sub: argparse._SubParsersAction) -> None:
         help="discount (default: the env's textbook gamma; needed for toy_text envs)",
     )
     _add_env_kwarg(p)
-    p.add_argument("--out", default=".", help="directory for figure-18-9.png and .json")
+    p.add_argument("--out", default=".", help="directory for figure-NAME.png and .json")
     p.set_defaults(func=cmd_figure)
 
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from baselines.algos import ALGOS, SB3_NAMES
+from baselines.algos import ALGOS, SB3_NAMES, TORCH_NAMES
 from baselines.comparison import REQUIRED_KEYS, Comparison
 from baselines.files import atomic_write, check_writable, to_json
 from baselines.plan import BANDIT_TASKS, RunPlan, hyperparameter_names, plan_run, resolve_env_id
@@ -30,10 +30,11 @@ from baselines.training import (
     TrainingRun,
     bandit_tasks,
     train_bandit,
+    train_reinforce,
     train_sb3,
     train_tabular,
 )
-from baselines.truth import Truth, truth_for
+from baselines.truth import RolloutTruth, Truth, truth_for
 from baselines.values import MAX_BUFFER_SIZE, check_sb3_values
 from rl_envs.checks import check_seed
 
@@ -154,6 +155,11 @@ def compare(
     try:
         if algo in LEARNERS:
             result, truth = train_tabular(run, truth_for(env, gamma=plan.gamma))
+        elif algo in TORCH_NAMES and plan.kind == "rollout":
+            rollout = RolloutTruth(env_id, entry["gamma"], seed, env_kwargs=plan.env_kwargs)
+            result, truth = train_reinforce(run, rollout)
+        elif algo in TORCH_NAMES:
+            result, truth = train_reinforce(run, truth_for(env, gamma=plan.gamma))
         elif plan.kind == "bandit":
             result, truth = train_bandit(run, env.unwrapped, plan.tasks)
         else:

@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import rl_envs
-from baselines.algos import ALGOS, MASKED_NAMES, SB3_NAMES
+from baselines.algos import ALGOS, MASKED_NAMES, SB3_NAMES, TORCH_NAMES
 from baselines.tabular import LEARNERS, learner_params
 from baselines.truth import TRUTHS, is_toy_text, kind_of
 from baselines.values import check_sb3_values, yaml_hint
@@ -109,6 +109,8 @@ def plan_run(
     env = make_env(env_id, env_kwargs)
     try:
         kind = kind_of(env)
+        if algo in TORCH_NAMES:
+            kind = _check_reinforce(env, env_id, kind)
         if kind == "bandit" and "q_star" in env_kwargs:
             raise ValueError(
                 "env_kwargs: q_star is compare's own on a bandit (it draws each task's q* "
@@ -136,6 +138,8 @@ def plan_run(
         _check_judgeable(env, env_id, truth_gamma, kind)
         if algo in LEARNERS:
             _check_values(env, algo, entry, truth_gamma, yaml_file)
+        elif algo in TORCH_NAMES:
+            entry = _reinforce_values(entry, gamma, truth_gamma if kind == "tabular" else None)
         else:
             if gamma is not None and "gamma" in entry:
                 entry["gamma"] = gamma  # the discount asked for replaces the file's
@@ -149,7 +153,7 @@ def plan_run(
     if timesteps is not None:
         budget = check_int("timesteps", timesteps, low=1)
     else:  # rl-zoo3 files write budgets as floats (n_timesteps: !!float 1e5)
-        budget = entry.get("n_timesteps", 100_000)
+        budget = entry.get("n_timesteps", _default_budget(algo, entry))
         if not _whole(budget) or budget < 1:
             raise ValueError(f"n_timesteps must be a positive integer, got {budget!r}")
         budget = int(budget)
@@ -160,6 +164,56 @@ def plan_run(
     return RunPlan(
         env_id, algo, entry, budget, eval_freq, tasks, gamma, kind or "tabular", env_kwargs
     )
+
+
+def _default_budget(algo: str, entry: dict[str, Any]) -> int:
+    """The steps a run takes unless told: REINFORCE's most (every episode of every update
+    cut at ``n_max_steps``: 150 × 10 × 200 = 300,000 for Géron's), else 100,000."""
+    if algo in TORCH_NAMES:
+        from baselines.reinforce import Hyperparams
+
+        return Hyperparams.from_entry(entry).max_steps
+    return 100_000
+
+
+def _check_reinforce(env: gym.Env, env_id: str, kind: str | None) -> str:
+    """REINFORCE's envs: Discrete actions (checked first: the LQ system's are a Box), not a
+    bandit (its tasks are SB3's), and judged exactly where there is a model, by seeded
+    evaluation episodes (kind ``"rollout"``) where there is none."""
+    space = env.action_space
+    if not isinstance(space, gym.spaces.Discrete):
+        raise ValueError(f"reinforce needs Discrete actions; got {space}")
+    if not isinstance(env.observation_space, gym.spaces.Discrete | gym.spaces.Box):
+        raise ValueError(
+            f"reinforce needs Discrete or Box observations; {env_id} has {env.observation_space}"
+        )
+    if kind == "bandit":
+        raise ValueError(f"reinforce is not judged on a bandit's tasks; use dqn or ppo on {env_id}")
+    return "rollout" if kind is None else kind
+
+
+def _reinforce_values(
+    entry: dict[str, Any], gamma: float | None, truth_gamma: float | None
+) -> dict[str, Any]:
+    """REINFORCE's entry with its discount resolved and every value checked: on an env with
+    an exact truth, the discount it is judged under (an entry that sets another one is
+    refused, as for SB3); elsewhere ``gamma`` if given, else the entry's, else Géron's 0.95."""
+    from baselines.reinforce import Hyperparams
+
+    entry = dict(entry)
+    if truth_gamma is not None:
+        own = entry.get("gamma")
+        if gamma is None and own is not None and own != truth_gamma:
+            raise ValueError(
+                f"hyperparameters set gamma={own}, but the exact truth uses the env's "
+                f"gamma={truth_gamma} (give --gamma / gamma= to judge under another)"
+            )
+        entry["gamma"] = truth_gamma
+    elif gamma is not None:
+        entry["gamma"] = gamma
+    hp = Hyperparams.from_entry(entry)
+    entry["gamma"] = hp.gamma
+    return entry
 
 
 def check_env_kwargs(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
@@ -226,7 +280,8 @@ def _check_judgeable(env: gym.Env, env_id: str, gamma: float | None, kind: str |
         raise TypeError(
             f"{type(base).__name__} has no exact tabular model (env.unwrapped.model); compare "
             "needs an RLBasics env (rlbasics envs) or a gymnasium toy_text env "
-            "(FrozenLake, CliffWalking, Taxi)"
+            "(FrozenLake, CliffWalking, Taxi), or --algo reinforce, which is judged there "
+            "by its mean return over seeded evaluation episodes"
         )
     if is_toy_text(base) and gamma is None:
         raise ValueError(
@@ -248,6 +303,10 @@ def hyperparameter_names(algo: str) -> set[str]:
     an SB3 constructor's plus rl-zoo3's run keys (``policy``, ``n_envs``, ...)."""
     if algo in LEARNERS:
         return learner_params(algo) | {"n_timesteps"}
+    if algo in TORCH_NAMES:
+        from baselines.reinforce import hyperparameter_names as reinforce_names
+
+        return reinforce_names()
     if algo not in SB3_NAMES:
         raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
     from baselines.sb3 import _RUN_KEYS, algo_class

@@ -236,6 +236,9 @@ def curve_figure(result: Comparison, path: Path) -> None:
     uniform random as lines), the policy agreement (over all states and over the states the
     greedy policy reaches: the on-policy numbers, which for tic-tac-toe are the ones that
     matter), and the value errors ``|V̂ − V*|`` (or ``|V̂ − V^π|``, ``|u − u*|``)."""
+    if result.kind == "rollout":  # no exact model: returns of episodes
+        return_curve_figure(result, path)
+        return
     first = result.curve[0]
     if "normalized_score" not in first:  # a prediction learner: no policy to score
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.5, 5), sharex=True)
@@ -274,6 +277,62 @@ def curve_figure(result: Comparison, path: Path) -> None:
             _outside_legend(ax)
     panels[0].set_title(run_title(result), fontsize=9)
     panels[-1].set_xlabel("environment steps")
+    _save_figure(fig, path)
+
+
+def return_curve_figure(result: Comparison, path: Path) -> None:
+    """An env without an exact model (CartPole): each update's mean training return
+    against environment steps, the training episodes' cap and the most an evaluation
+    episode can earn as lines, and the final greedy and stochastic evaluations (mean ± one
+    standard error over the seeded episodes) as points at the last step."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    steps = [r["timesteps"] for r in result.curve]
+    ax.plot(steps, [r["return_train"] for r in result.curve], lw=1.4,
+            label="mean return of each update's\ntraining episodes")  # fmt: skip
+    cap = result.hyperparams.get("n_max_steps")
+    if cap is not None:
+        ax.axhline(cap, color="grey", lw=0.8, ls=":", label=f"training episodes cut at {cap} steps")
+    m = result.metrics
+    if m.get("return_max") is not None:
+        ax.axhline(m["return_max"], color="k", lw=0.8, ls="--",
+                   label=f"most an episode earns ({m['return_max']:g})")  # fmt: skip
+    x = steps[-1] if steps else 0
+    for name, marker in (("greedy", "o"), ("stochastic", "s")):
+        ax.errorbar([x], [m[f"return_{name}"]], yerr=[m[f"return_{name}_se"]], fmt=marker,
+                    capsize=3, label=f"{name} policy, {m['eval_episodes']} evaluation "
+                    "episodes")  # fmt: skip
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("return (undiscounted)")
+    ax.set_title(run_title(result), fontsize=9)
+    _outside_legend(ax)
+    _save_figure(fig, path)
+
+
+def reinforce_ppo_figure(
+    curves: dict[str, tuple[list[int], list[float]]],
+    path: Path,
+    *,
+    title: str,
+    return_max: float | None = None,
+    cap: int | None = None,
+) -> None:
+    """Learning curves side by side on the same budget: per label, the mean training
+    return against environment steps (REINFORCE: per update; SB3 PPO: per rollout), with
+    the training cap and the most an episode earns as lines."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    for label, (x, y) in curves.items():
+        ax.plot(x, y, lw=1.4, label=label)
+    if cap is not None:
+        ax.axhline(cap, color="grey", lw=0.8, ls=":", label=f"REINFORCE's episodes cut at {cap}")
+    if return_max is not None:
+        ax.axhline(return_max, color="k", lw=0.8, ls="--",
+                   label=f"most an episode earns ({return_max:g})")  # fmt: skip
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("mean training return")
+    ax.set_title(title, fontsize=9)
+    _outside_legend(ax)
     _save_figure(fig, path)
 
 

@@ -18,6 +18,7 @@ from baselines.tabular import LEARNERS, TabularResult
 from baselines.truth import (
     BanditTaskTruth,
     Judgement,
+    Learned,
     Truth,
     aggregate,
     curve_row,
@@ -28,7 +29,15 @@ from baselines.truth import (
 )
 from rl_envs.envs.bandit import KArmedBanditEnv
 
-__all__ = ["TrainingRun", "bandit_tasks", "train_bandit", "train_sb3", "train_tabular"]
+__all__ = [
+    "TrainingRun",
+    "bandit_tasks",
+    "sb3_training_returns",
+    "train_bandit",
+    "train_reinforce",
+    "train_sb3",
+    "train_tabular",
+]
 
 
 @dataclass(frozen=True)
@@ -198,6 +207,124 @@ def train_tabular(run: TrainingRun, truth: Truth) -> tuple[Comparison, Truth]:
     if run.out is not None:
         _save_tables(agent, run.out / "model.npz")
     return result, truth
+
+
+def train_reinforce(run: TrainingRun, truth: Truth) -> tuple[Comparison, Truth]:
+    """Géron's REINFORCE (:mod:`baselines.reinforce`) for ``n_iterations`` updates or
+    ``run.budget`` steps, whichever ends first (a run ends on a whole update). On a tabular
+    env its policy is judged exactly every ``eval_freq`` steps (at the end of an update),
+    like PPO's actor; on an env without a model (``truth.kind == "rollout"``) the curve is
+    each update's mean training return, and the trained policy is judged at the end by
+    seeded evaluation episodes. The network is saved as ``model.pt`` in ``run.out``."""
+    import torch
+
+    from baselines import reinforce
+
+    hp = reinforce.Hyperparams.from_entry(run.entry)  # checked by plan_run
+    start = time.perf_counter()
+    tabular = truth.kind == "tabular"
+    history: list[dict[str, Any]] = []
+    last: list[Judgement] = []
+    judged = [-1]
+    bar = None
+    if run.progress_bar:
+        from baselines.sb3 import progress_bar
+
+        bar = progress_bar(run.budget, desc=run.algo)
+
+    def learned(policy: reinforce.ReinforcePolicy) -> Learned:
+        mask = truth.model.action_mask  # the policy samples the available actions only
+        return Learned(probs=policy.probs(np.arange(truth.n_states), mask))
+
+    def evaluate(state: reinforce.ReinforceRun) -> None:
+        if tabular and (state.steps - judged[0] >= run.eval_freq or state.iterations == 0):
+            judgement = truth.judge(learned(state.policy))
+            history.append(curve_row(truth, judgement, state.steps))
+            last[:] = [judgement]
+            judged[0] = state.steps
+        elif not tabular and state.curve:
+            history.append({**state.curve[-1], "optimal": None})  # no verdict per update
+        if bar is not None:
+            bar.update(min(state.steps, run.budget) - bar.n)
+
+    env = gym.make(run.env_id, **run.env_kwargs)
+    try:
+        trained = reinforce.train_reinforce(
+            env, hp, seed=run.seed, budget=run.budget, callback=evaluate
+        )
+    finally:
+        env.close()
+    if tabular and judged[0] != trained.steps:  # the trained policy is always judged
+        judgement = truth.judge(learned(trained.policy))
+        history.append(curve_row(truth, judgement, trained.steps))
+        last[:] = [judgement]
+    if bar is not None:
+        if bar.n < bar.total:  # the updates ran out before the budget: the run is complete
+            bar.total = bar.n
+            bar.refresh()
+        bar.close()
+    if not tabular:
+        last[:] = [truth.judge(trained.policy)]
+    else:
+        for key in ("value_error_max", "value_error_mean"):  # an actor without a critic
+            last[0].metrics.setdefault(key, None)
+    result = _result(
+        run,
+        truth,
+        judgement=last[0],
+        curve=history,
+        timesteps_trained=trained.steps,
+        started=start,
+        report=truth.report(last[0]),
+    )
+    if run.out is not None:
+        state = trained.policy.network.state_dict()
+        atomic_write(run.out / "model.pt", lambda p: torch.save(state, p))
+    return result, truth
+
+
+def sb3_training_returns(
+    algo: str,
+    env_id: str,
+    steps: int,
+    *,
+    seed: int,
+    gamma: float = 0.99,
+    window: int = 10,
+    env_kwargs: dict[str, Any] | None = None,
+) -> tuple[list[int], list[float]]:
+    """An SB3 learner with SB3's defaults (only ``gamma`` set) trained ``steps`` steps on
+    ``env_id``, read as REINFORCE's curve is: the mean return of each ``window``
+    consecutive training episodes (SB3's Monitor records each), at the step the last of them
+    ended, episodes that ended after ``steps`` left out (PPO rounds its budget up to whole
+    rollouts). For ``rlbasics figure reinforce``: PPO beside REINFORCE on the same budget."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from baselines.sb3 import make_agent
+
+    finished: list[tuple[int, float]] = []
+
+    class Episodes(BaseCallback):
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                if "episode" in info:
+                    finished.append((self.num_timesteps, float(info["episode"]["r"])))
+            return True
+
+    agent = make_agent(
+        algo, env_id, gamma=gamma, seed=seed, hyperparams={}, env_kwargs=env_kwargs or None
+    )
+    try:
+        agent.learn(total_timesteps=steps, callback=Episodes())
+    finally:
+        agent.logger.close()
+        agent.get_env().close()
+    finished = [(t, r) for t, r in finished if t <= steps]  # PPO rounds up to whole rollouts
+    x, y = [], []
+    for i in range(window, len(finished) + 1, window):
+        x.append(finished[i - 1][0])
+        y.append(float(np.mean([r for _, r in finished[i - window : i]])))
+    return x, y
 
 
 def _save_tables(agent: TabularResult, path: Path) -> None:

@@ -138,6 +138,8 @@ def _tiny_bandit(argv: list[str]) -> list[str]:
 
 
 def _tiny_figure(argv: list[str]) -> list[str]:
+    if argv[1] == "reinforce":  # REINFORCE's updates; SB3's PPO gets as many steps
+        return _set(argv, "--iterations", "3")
     argv = _set(argv, "--steps", "500")
     return argv if "--no-dqn" in argv else _set(argv, "--dqn-steps", "600")
 

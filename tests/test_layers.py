@@ -42,12 +42,14 @@ LAYERS: dict[str, int] = {
     "baselines.truth.tabular": 12,
     "baselines.truth.bandit": 12,
     "baselines.truth.lq": 12,
+    "baselines.truth.rollout": 12,
     "baselines.truth.select": 13,
     "baselines.truth": 13,
     "baselines.tabular": 14,
     "baselines.bandits": 14,
     "baselines.lq": 14,
     "baselines.sb3": 14,
+    "baselines.reinforce": 14,
     "baselines.vec": 14,
     "baselines.comparison": 15,
     "baselines.plan": 15,
@@ -287,10 +289,10 @@ def test_the_truth_layer_below_the_envs_loads_no_env(module):
 
 
 def test_the_tabular_learner_registry_is_the_algos_registry():
-    from baselines.algos import ALGOS, SB3_NAMES, TABULAR_NAMES
+    from baselines.algos import ALGOS, SB3_NAMES, TABULAR_NAMES, TORCH_NAMES
     from baselines.sb3 import CONTRIB_ALGOS, SB3_ALGOS
     from baselines.tabular import LEARNERS
 
     assert tuple(LEARNERS) == TABULAR_NAMES
     assert tuple(SB3_ALGOS) + tuple(CONTRIB_ALGOS) == SB3_NAMES
-    assert ALGOS == SB3_NAMES + TABULAR_NAMES
+    assert ALGOS == SB3_NAMES + TABULAR_NAMES + TORCH_NAMES

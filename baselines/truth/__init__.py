@@ -13,6 +13,8 @@ interface alone:
                     Carlo noise in any number), gymnasium toy_text envs included
 ``bandit``          :class:`BanditTaskTruth`: one task's q*; several tasks aggregated
 ``lq``              :class:`LQTruth`: the Riccati optimum and a learned control law
+``rollout``         :class:`RolloutTruth`: no exact model (CartPole): mean returns of
+                    seeded evaluation episodes, with standard errors
 ``select``          :func:`kind_of` (the one place the kind is decided), :func:`truth_for`,
                     and :func:`judge` for your own learner's tables
 ==================  =========================================================================
@@ -36,6 +38,7 @@ from baselines.truth.core import (
     uniform_over,
 )
 from baselines.truth.lq import LearnedControl, LQTruth
+from baselines.truth.rollout import RolloutTruth, return_max
 from baselines.truth.select import TRUTHS, judge, kind_of, truth_for
 from baselines.truth.tabular import TabularTruth, is_toy_text
 
@@ -47,6 +50,7 @@ __all__ = [
     "LQTruth",
     "Learned",
     "LearnedControl",
+    "RolloutTruth",
     "RunSummary",
     "TabularTruth",
     "Truth",
@@ -61,6 +65,7 @@ __all__ = [
     "mean_curve",
     "normalized_score",
     "optimal_since",
+    "return_max",
     "testbed_table",
     "truth_for",
     "uniform_over",

@@ -124,8 +124,8 @@ class Truth(Protocol):
     SB3 agent is read out the read-out's: they ask :attr:`kind`, decided once by
     :func:`~baselines.truth.select.kind_of`.)"""
 
-    #: The kind of system: ``"tabular"``, ``"bandit"`` or ``"lq"``
-    #: (:data:`~baselines.truth.select.TRUTHS`' keys).
+    #: The kind of system: ``"tabular"``, ``"bandit"``, ``"lq"`` or ``"rollout"`` (no exact
+    #: model) (:data:`~baselines.truth.select.TRUTHS`' keys).
     kind: ClassVar[str]
     #: Whether the discount is the system's own (a bandit's 0, the LQ system's 1) rather
     #: than the user's to choose.

@@ -11,14 +11,19 @@ from numpy.typing import ArrayLike
 from baselines.truth.bandit import BanditTaskTruth
 from baselines.truth.core import Learned, Truth
 from baselines.truth.lq import LQTruth
+from baselines.truth.rollout import RolloutTruth
 from baselines.truth.tabular import TabularTruth, is_toy_text
 from rl_envs.envs.bandit import KArmedBanditEnv
 from rl_envs.envs.base import TabularEnv
 from rl_envs.envs.linear_quadratic import LinearQuadraticEnv
 from rl_envs.solvers import policy_matrix
 
-#: The truth of each kind of system, by :attr:`Truth.kind`.
-TRUTHS: dict[str, type[Truth]] = {t.kind: t for t in (TabularTruth, BanditTaskTruth, LQTruth)}
+#: The truth of each kind of system, by :attr:`Truth.kind`; ``"rollout"`` judges a learner on
+#: an env without an exact model by seeded evaluation episodes (``compare --algo reinforce``
+#: on CartPole): :func:`kind_of` never returns it, the planner chooses it.
+TRUTHS: dict[str, type[Truth]] = {
+    t.kind: t for t in (TabularTruth, BanditTaskTruth, LQTruth, RolloutTruth)
+}
 
 
 def kind_of(env: Any) -> str | None:

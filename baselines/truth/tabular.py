@@ -359,10 +359,16 @@ class TabularTruth:
             f"return                {m['return_greedy']:.4f}   optimal {m['return_optimal']:.4f}"
             f"   uniform random {m['return_uniform']:.4f}",
             f"policy value gap max  {m['policy_value_gap_max']:.4g}   (V* − V^greedy)",
-            f"value error max/mean  {m['value_error_max']:.4g} / {m['value_error_mean']:.4g}"
-            f"   (signed mean {m['value_error_signed_mean']:+.4g}; max on its own path "
-            f"{m['value_error_on_policy_max']:.4g})",
         ]
+        if m.get("value_error_max") is None:  # an actor without a critic (REINFORCE)
+            lines.append("value error           none (no learned values: an actor alone)")
+        else:
+            lines.append(
+                f"value error max/mean  {m['value_error_max']:.4g} / "
+                f"{m['value_error_mean']:.4g}   (signed mean "
+                f"{m['value_error_signed_mean']:+.4g}; max on its own path "
+                f"{m['value_error_on_policy_max']:.4g})"
+            )
         if "signed_q_error_mean" in m:
             lines.append(
                 f"Q̂ − Q* on greedy     {m['signed_q_error_mean']:+.4g}   "

@@ -1,0 +1,27 @@
+# Géron's REINFORCE (deck 002; compare --algo reinforce), by env id. An env without an
+# entry gets Géron's values: n_iterations 150, n_episodes_per_update 10, n_max_steps 200,
+# learning_rate 0.01 (Nadam), hidden_units 5, activation relu, init keras, and on an env
+# without an exact truth gamma 0.95. On an env with one, the discount is the env's own
+# (--gamma to judge under another): no gamma in those entries. The budget (n_timesteps)
+# defaults to the most the updates can take (150 x 10 x 200 = 300,000 steps); a run ends
+# after n_iterations updates or on the first update past the budget. Measured against the
+# exact optimum: docs/guides/reinforce.md.
+
+# The deck's run, spelled out.
+CartPole-v1:
+  n_iterations: 150
+  n_episodes_per_update: 10
+  n_max_steps: 200
+  gamma: 0.95
+  learning_rate: 0.01
+  hidden_units: 5
+  activation: relu
+  init: keras
+
+# Géron's values reach the exact optimal policy's greedy choice in every state (seeds 0-2)
+# but leave the stochastic policy at 98-99% of the optimal return (normalised score
+# 0.9897, 0.9847, 0.9793 after 150 updates): short of the 1% the verdict asks. A step size
+# of 0.03 gets there by 44k-48k steps (seeds 0-2).
+RLBasics/RecyclingRobot-v0:
+  n_iterations: 100
+  learning_rate: 0.03

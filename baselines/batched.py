@@ -853,6 +853,7 @@ def batched_runs(
     timesteps: int | None = None,
     hyperparams: dict[str, Any] | None = None,
     eval_freq: int | None = None,
+    tasks: int | None = None,
     gamma: float | None = None,
     env_kwargs: dict[str, Any] | None = None,
 ) -> list[Any]:
@@ -869,7 +870,7 @@ def batched_runs(
         timesteps=timesteps,
         hyperparams=hyperparams,
         eval_freq=eval_freq,
-        tasks=None,
+        tasks=tasks,
         gamma=gamma,
         env_kwargs=env_kwargs,
     )

@@ -27,6 +27,7 @@ from baselines.sweep import (
     run_one,
     run_sweep,
 )
+from baselines.sweep.worker import RunBatch, batch_units, run_batch
 
 SWEEP = """\
 name = "demo"
@@ -330,11 +331,15 @@ def test_kill_stops_the_workers_at_once(tmp_path):
 
 
 # ---------------------------------------------------------------------------- kill, resume
+# eight runs that do not batch (one seed each of eight settings), so that rows come one by one
 SLOW_ENOUGH = """\
-seeds = 8
+seeds = 1
 envs = ["RLBasics/GridWorld-v0"]
 algos = ["q-learning"]
 timesteps = 40000
+
+[hyperparams.q-learning]
+alpha = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
 """
 
 
@@ -475,3 +480,86 @@ def test_a_toml_date_is_refused_at_its_line(setting, shown):
     with pytest.raises(SweepError) as info:
         parse_sweep(text, source="d.toml")
     assert str(info.value).startswith(f"d.toml:4: {key} must be a positive integer, got {shown}")
+
+
+# ---------------------------------------------------------------------------- batched seeds
+#: Runs that differ only in their seed, of batched learners, and two that cannot batch.
+BATCHES = """\
+seeds = 3
+
+[[grid]]
+envs = ["RLBasics/CliffRoom-v0", "RLBasics/RecyclingRobot-v0"]
+algos = ["sarsa", "mc-control"]
+timesteps = 2000
+eval_freq = 500
+
+[[grid]]
+envs = ["RLBasics/TicTacToe-v0"]
+algos = ["afterstate-td"]
+timesteps = 300
+"""
+
+#: What differs between a batch's row and the row of the same run alone: when and where.
+TIMES = ("started_at", "finished_at", "run_seconds", "wall_seconds", "pid", "host")
+
+
+def _untimed(row: dict) -> dict:
+    return {k: v for k, v in row.items() if k not in TIMES}
+
+
+def test_seeds_of_one_batched_learner_run_together():
+    runs = list(parse_sweep(BATCHES).runs)
+    units = batch_units(runs, workers=1)
+    batches = [u for u in units if isinstance(u, RunBatch)]
+    alone = [u for u in units if not isinstance(u, RunBatch)]
+    assert [len(b.runs) for b in batches] == [3, 3, 3, 3]  # env x algo, their seeds
+    assert [u.algo for u in alone] == ["afterstate-td"] * 3  # not a batched learner
+    every = [r.run_id for b in batches for r in b.runs] + [u.run_id for u in alone]
+    assert sorted(every) == sorted(r.run_id for r in runs)
+    for batch in batches:  # one learner, one env, one setting: only the seed differs
+        assert len({(r.env_id, r.algo, r.plan_id) for r in batch.runs}) == 1
+        assert sorted(r.seed for r in batch.runs) == [0, 1, 2]
+    three = [r for r in runs if r.algo == "sarsa" and r.env_id.endswith("CliffRoom-v0")]
+    assert [len(u.runs) for u in batch_units(three, workers=1)] == [3]
+    split = batch_units(three, workers=2)  # one group, two workers: one task each
+    assert [len(u.runs) if isinstance(u, RunBatch) else 1 for u in split] == [2, 1]
+
+
+def test_a_batch_stores_the_rows_its_runs_store_alone():
+    runs = [r for r in parse_sweep(BATCHES).runs if r.algo == "sarsa"][:3]
+    batched = run_batch([r.to_dict() for r in runs])
+    alone = [run_one(r.to_dict()) for r in runs]
+    assert [_untimed(b) for b in batched] == [_untimed(a) for a in alone]
+    assert all(b["status"] == "ok" for b in batched)
+
+
+def test_a_batch_that_cannot_run_falls_back_to_its_runs_alone():
+    runs = [r for r in parse_sweep(BATCHES).runs if r.algo == "sarsa"][:2]
+    configs = [r.to_dict() for r in runs]
+    configs[1]["plan"] = {**configs[1]["plan"], "eval_freq": 7}  # another driver's plan
+    rows = run_batch(configs)
+    assert [r["status"] for r in rows] == ["ok", "failed"]
+    assert "resolves this run differently" in rows[1]["error"]
+
+
+def test_a_batched_sweep_reports_what_the_runs_alone_report(tmp_path):
+    """The same sweep through batches and run by run: equal rows (but their times) and the
+    same report."""
+    from baselines.report import summarize
+    from baselines.sweep import load_results
+
+    sweep = parse_sweep(BATCHES)
+    run_sweep(sweep, tmp_path / "batched", workers=2, progress=False)
+    rows = []
+    _run_local(list(sweep.runs), 2, rows.append, task=run_one)  # every run alone
+    alone = Store(tmp_path / "alone")
+    with alone.lock():
+        for row in rows:
+            alone.write(row)
+    batched = {r["run_id"]: _untimed(r) for r in Store(tmp_path / "batched").rows()}
+    assert batched == {r["run_id"]: _untimed(r) for r in rows}
+    a = summarize(load_results(tmp_path / "batched"), reps=200)
+    b = summarize(load_results(tmp_path / "alone"), reps=200)
+    assert a.drop(columns=[c for c in a.columns if "second" in c]).equals(
+        b.drop(columns=[c for c in b.columns if "second" in c])
+    )

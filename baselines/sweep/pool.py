@@ -25,26 +25,32 @@ from typing import Any
 
 from baselines.sweep.spec import RunConfig
 from baselines.sweep.store import _failed
-from baselines.sweep.worker import run_one
+from baselines.sweep.worker import RunBatch, run_unit
+
+#: A backend's task: one run's config in, its row out; or a batch's, a list of rows out.
+Task = Callable[[dict[str, Any]], dict[str, Any] | list[dict[str, Any]]]
 
 
 def _run_local(
-    todo: list[RunConfig],
+    todo: list[RunConfig | RunBatch],
     workers: int,
     finished: Callable[[dict[str, Any]], None],
-    task: Callable[[dict[str, Any]], dict[str, Any]] = run_one,
+    task: Task = run_unit,
 ) -> None:
-    """``task`` on each config in a process pool with at most ``workers`` runs in flight.
+    """``task`` on each config (or batch of configs, :func:`~baselines.sweep.worker.
+    batch_units`) in a process pool with at most ``workers`` tasks in flight.
 
     A worker that dies (killed, out of memory, a crash in native code) breaks the pool and
-    every run in flight with it. Those runs are then retried one at a time, each in a pool
-    of its own: the one that kills its worker again is recorded as failed, the others run.
+    every task in flight with it. Their runs are then retried one at a time, each in a pool
+    of its own (a batch split into its runs): the one that kills its worker again is
+    recorded as failed, the others run.
     """
     queue = list(reversed(todo))
     with _deferred_interrupts():
         while queue:
             suspects = _pool_round(queue, workers, finished, task)
-            for cfg in suspects:  # alone, a run that breaks the pool is the one that died
+            alone = [r for s in suspects for r in (s.runs if isinstance(s, RunBatch) else [s])]
+            for cfg in alone:  # alone, a run that breaks the pool is the one that died
                 if _pool_round([cfg], 1, finished, task):
                     died = "its worker process died (killed, out of memory or crashed)"
                     finished(_failed(cfg, died))
@@ -82,11 +88,11 @@ def _check_stop() -> None:
 
 
 def _pool_round(
-    queue: list[RunConfig],
+    queue: list[RunConfig | RunBatch],
     workers: int,
     finished: Callable[[dict[str, Any]], None],
-    task: Callable[[dict[str, Any]], dict[str, Any]],
-) -> list[RunConfig]:
+    task: Task,
+) -> list[RunConfig | RunBatch]:
     """Run configs popped from the end of ``queue`` in one pool until the queue is empty
     (returns []) or the pool breaks (returns the runs that were in flight)."""
     _check_stop()
@@ -109,13 +115,13 @@ def _pool_round(
 
 def _pool_loop(
     pool: ProcessPoolExecutor,
-    queue: list[RunConfig],
+    queue: list[RunConfig | RunBatch],
     workers: int,
     finished: Callable[[dict[str, Any]], None],
-    task: Callable[[dict[str, Any]], dict[str, Any]],
-) -> list[RunConfig]:
-    running: dict[Future, RunConfig] = {}
-    broken: list[RunConfig] = []
+    task: Task,
+) -> list[RunConfig | RunBatch]:
+    running: dict[Future, RunConfig | RunBatch] = {}
+    broken: list[RunConfig | RunBatch] = []
     try:
         while queue or running:
             while queue and len(running) < workers and not broken:
@@ -130,8 +136,10 @@ def _pool_loop(
                 cfg = running.pop(future)
                 if isinstance(future.exception(), BrokenProcessPool):
                     broken.append(cfg)
-                else:
-                    finished(future.result())  # run_one records its own errors
+                else:  # run_one records its own errors; a batch gives a row per run
+                    out = future.result()
+                    for row in out if isinstance(out, list) else [out]:
+                        finished(row)
             if broken:
                 raise BrokenProcessPool("a worker process died")
     except BrokenProcessPool:

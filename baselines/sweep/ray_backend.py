@@ -10,7 +10,7 @@ from typing import Any
 
 from baselines.sweep.spec import RunConfig
 from baselines.sweep.store import _failed
-from baselines.sweep.worker import run_one
+from baselines.sweep.worker import RunBatch, run_unit
 
 
 def check_ray_address(address: str, timeout: float = 5.0) -> None:
@@ -66,15 +66,15 @@ def _ray_session(address: str | None) -> Iterator[None]:
         ray.shutdown()
 
 
-def _run_ray(todo: list[RunConfig], finished: Callable[[dict[str, Any]], None]) -> None:
-    """One Ray task per run (1 CPU each), results taken as they finish, in the session of
-    :func:`_ray_session`. The cluster's nodes need rlbasics with its ``baselines`` extra
-    installed (each row records the version that ran it): shipping the code with
-    ``runtime_env`` py_modules breaks Ray Client's per-job server (ray-project/ray#31622;
-    seen here with Ray 2.61)."""
+def _run_ray(todo: list[RunConfig | RunBatch], finished: Callable[[dict[str, Any]], None]) -> None:
+    """One Ray task per run or batch of runs (1 CPU each), results taken as they finish,
+    in the session of :func:`_ray_session`. The cluster's nodes need rlbasics with its
+    ``baselines`` extra installed (each row records the version that ran it): shipping the
+    code with ``runtime_env`` py_modules breaks Ray Client's per-job server
+    (ray-project/ray#31622; seen here with Ray 2.61)."""
     import ray
 
-    task = ray.remote(num_cpus=1)(run_one)
+    task = ray.remote(num_cpus=1)(run_unit)
     pending = {task.remote(cfg.to_dict()): cfg for cfg in todo}
     refs = list(pending)
     try:
@@ -84,10 +84,12 @@ def _run_ray(todo: list[RunConfig], finished: Callable[[dict[str, Any]], None]) 
             for ref in ready:
                 cfg = pending.pop(ref)
                 try:
-                    row = ray.get(ref)
+                    out = ray.get(ref)
                 except ray.exceptions.RayError as exc:  # the task, not the run, failed
-                    row = _failed(cfg, f"Ray: {type(exc).__name__}: {exc}")
-                finished(row)
+                    runs = cfg.runs if isinstance(cfg, RunBatch) else [cfg]
+                    out = [_failed(c, f"Ray: {type(exc).__name__}: {exc}") for c in runs]
+                for row in out if isinstance(out, list) else [out]:
+                    finished(row)
     except BaseException:
         for ref in pending:
             with contextlib.suppress(Exception):

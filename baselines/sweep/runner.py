@@ -16,6 +16,7 @@ from baselines.sweep.pool import _run_local
 from baselines.sweep.ray_backend import _ray_session, _run_ray, check_ray_address
 from baselines.sweep.spec import RunConfig, Sweep, _is_int
 from baselines.sweep.store import Store, _check_same_sweep, _write_sweep_file
+from baselines.sweep.worker import batch_units
 
 #: Where ``rlbasics sweep`` puts a sweep's store unless told: ``runs/<name>``.
 DEFAULT_ROOT = Path("runs")
@@ -67,6 +68,10 @@ def run_sweep(
     their runs redone; other entries are left alone. A row that cannot
     be written (a full disk) stops the sweep with an OSError; the stored rows are intact.
 
+    Runs of a batched tabular learner (:data:`baselines.batched.BATCHED`) that differ only
+    in their seed run together, in one pass (:func:`~baselines.sweep.worker.batch_units`),
+    each row what the run alone would store but for its times.
+
     The steps: the arguments are checked, then the plan (a refusal costs nothing); the
     backend comes up (Ray, if there is anything to run), then the store is locked and
     planned again, prepared (:func:`_prepare`: quarantine, sweep.toml), and the runs to do
@@ -88,9 +93,10 @@ def run_sweep(
             stack.enter_context(_ray_session(address))
         finished = stack.enter_context(_recorder(store_, outcome, progress))
         if backend == "local":
-            _run_local(plan.todo, workers or os.cpu_count() or 1, finished)
+            n = workers or os.cpu_count() or 1
+            _run_local(batch_units(plan.todo, n), n, finished)
         else:
-            _run_ray(plan.todo, finished)
+            _run_ray(batch_units(plan.todo, 1), finished)
     return outcome
 
 

@@ -327,6 +327,7 @@ class _Lockstep:
         self.calls = 0  # env steps of the batch: no run has taken more
         self.all_live = True
         self.masked = base.tables.masked
+        self.action_mask = base.tables.action_mask  # what the env's info["action_mask"] holds
         self.next_eval = np.full(self.n, self.eval_freq, np.int64)
         # the single env's start state draws no number when given one (exploring starts)
         self.model = base.model
@@ -364,7 +365,8 @@ class _Lockstep:
         (the rest reset, or are done), ``end``: those whose episode ended, and ``here``: the
         flat index of each run's ``(s, a)`` in its ``(A, N·S)`` tables."""
         go = ~self.ended if self.all_live else self.live & ~self.ended
-        obs, r, terminated, truncated, info = self.envs.step(a)
+        # the vector env's own one-pass step, without the checks of actions made here
+        obs, r, terminated, truncated, _ = self.envs.advance(a, probs=False)
         here = a * self.NS + (self.rowS + s)
         count = self._visits.take(here) + go
         self._visits[here] = count
@@ -378,9 +380,9 @@ class _Lockstep:
             self.all_live = False
         # the env resets these on the next step (it ignores the budget: those runs are done)
         self.ended = terminated | truncated
-        end = go & self.ended
+        end = self.ended if self.all_live else go & self.ended  # (a resetting copy ends not)
         self.episodes += end
-        available = info["action_mask"] if self.masked else None
+        available = self.action_mask.take(obs, axis=0) if self.masked else None
         return obs, r, terminated, truncated, available, go, end, here
 
     def table(self, T: NDArray, i: int) -> NDArray:
@@ -722,13 +724,18 @@ def _mc_control(
     first_visit = check_bool("first_visit", first_visit)
     tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
     epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
-    Q, counts = np.zeros((run.n, run.S, run.A)), np.zeros((run.n, run.S, run.A))
+    QT, CT = np.zeros((run.A, run.NS)), np.zeros((run.A, run.NS))  # Q and its counts
     episodes = _Episodes(run.n, _episode_cap(run))
-    rows = run.rows
+    rowS = run.rowS
     everyone = np.ones(run.n, bool)
+    greedy = _chooser(run)
 
     def read(i: int) -> Learned:
-        return _learned(Q[i], None, None)
+        return _learned(run.table(QT, i), None, None)
+
+    def pick(t: NDArray, available: NDArray | None, live: NDArray[np.bool_]) -> NDArray:
+        avail = None if available is None else available.T
+        return greedy(QT.take(rowS + t, axis=1), t, avail, epsilon, live)
 
     run.report(read, None)
     if exploring_starts:
@@ -739,7 +746,7 @@ def _mc_control(
         a = _random_action(run, available, everyone)
     else:
         s, available = run.reset()
-        a = run.epsilon_greedy(Q[rows, s], available, epsilon, everyone)
+        a = pick(s, available, everyone)
     while run.running:
         t, r, terminated, truncated, available, go, end, _ = run.step(s, a)
         episodes.add(s, a, r, go)
@@ -749,12 +756,12 @@ def _mc_control(
             pairs = list(zip(states, actions, strict=True))
             cut = bool(truncated[i] and not terminated[i])
             usable = _usable(run.gamma, tail_tol, len(pairs), cut)
-            _mc_backup(Q[i], counts[i], pairs, rewards, run.gamma, usable, first_visit, None,
-                       average=False)  # fmt: skip
+            Q, N = run.table(QT, i), run.table(CT, i)  # views: the backup writes into QT
+            _mc_backup(Q, N, pairs, rewards, run.gamma, usable, first_visit, None, average=False)
         new = end & run.live  # runs that start an episode (the rest go on or are done)
         go_on = go & ~end
         if exploring_starts:
-            a = run.epsilon_greedy(Q[rows, t], available, 0.0, go_on)
+            a = pick(t, available, go_on)
             if new.any():  # restarted now, in a state drawn as the single run draws it
                 start = starts[run.draws.below(n_starts, new & (n_starts > 1))]
                 t, available_new = run.restart(new, start)
@@ -763,10 +770,10 @@ def _mc_control(
                 a = np.where(new, _random_action(run, available, new), a)
         else:
             # a run whose episode ended resets on the next env step: it picks then
-            a = run.epsilon_greedy(Q[rows, t], available, epsilon, go_on | (run.live & ~go))
+            a = pick(t, available, go_on | (run.live & ~go))
         s = t
     run.report(read, None)
-    return run.results("mc-es" if exploring_starts else "mc-control", Q=Q)
+    return run.results("mc-es" if exploring_starts else "mc-control", Q=_runs(QT, run.n, run.S))
 
 
 def _random_action(

@@ -471,6 +471,22 @@ class TabularVectorEnv(_BatchedEnv):
             a = _check_actions(a, self.num_envs, self._A)
         elif _max(a.view(np.uint64)) >= self._A:  # negative actions wrap to huge ones
             _check_actions(a, self.num_envs, self._A)  # raises, naming the copy
+        t, reward, terminated, truncated, prob = self.advance(a)
+        info = {"prob": prob, "_prob": self._everyone}
+        if self.tables.masked:
+            info["action_mask"] = self.tables.action_mask.take(t, axis=0)
+            info["_action_mask"] = self._everyone
+        return t.copy(), reward, terminated, truncated, info
+
+    def advance(
+        self, a: NDArray[np.int64], *, probs: bool = True
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any]:
+        """:meth:`step`'s one pass without its checks and its info: ``a`` must be valid
+        (``int64``, ``(num_envs,)``, in ``0..A-1``: unchecked) and the mode ``NEXT_STEP``
+        after a reset. Returns the states (the env's own array: read, do not write),
+        rewards, terminated, truncated and the transitions' probabilities (None unless
+        ``probs``). For drivers in this process that make their own valid actions (the
+        batched learners of baselines.batched)."""
         back = self.needs_reset
         resets = _any(back)
         row = self.s * self._A + a
@@ -492,14 +508,15 @@ class TabularVectorEnv(_BatchedEnv):
             idx = row * self._K + k
         t = self._next_flat[idx]
         reward = self._rew_flat[idx]
-        prob = self._prob_flat[idx]
+        prob = self._prob_flat[idx] if probs else None
         terminated = self._terminal[t]
         if resets:
             if self._reset_row is None:  # these copies reset instead of the step above
                 tb = self.tables
                 start = tb.init_states[np.searchsorted(tb.init_cdf, u[back], "right")]
                 t[back], reward[back] = start, 0.0
-                prob[back] = self.model.initial[start]
+                if probs:
+                    prob[back] = self.model.initial[start]
                 terminated = self._terminal[t]
             if not self._starts_live:  # a start in a terminal state does not end a reset
                 terminated &= ~back
@@ -511,11 +528,7 @@ class TabularVectorEnv(_BatchedEnv):
             truncated = self.elapsed >= self.max_episode_steps
         self.needs_reset = terminated | truncated
         self.s = t
-        info = {"prob": prob, "_prob": self._everyone}
-        if self.tables.masked:
-            info["action_mask"] = self.tables.action_mask.take(t, axis=0)
-            info["_action_mask"] = self._everyone
-        return t.copy(), reward, terminated, truncated, info
+        return t, reward, terminated, truncated, prob
 
     def _observation(self) -> NDArray[np.int64]:
         return self.s.copy()

@@ -148,7 +148,8 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
         "--timesteps",
         type=count_type("timesteps"),
         default=None,
-        help="training budget (default: the shipped hyperparameters' n_timesteps)",
+        help="training budget (default: the shipped hyperparameters' n_timesteps; "
+        "reinforce: the most its updates take)",
     )
     p.add_argument("--seed", type=seed_type, default=0)
     p.add_argument(

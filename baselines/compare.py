@@ -104,14 +104,21 @@ def compare(
     learning are set beside ε-greedy (ε = 0.1) and UCB (c = 2) on the same tasks.
 
     Args:
-        env_id: a registered id with an exact truth (``rlbasics envs``).
+        env_id: a registered id with an exact truth (``rlbasics envs``); for
+            ``algo="reinforce"`` any env with Discrete actions: one without an exact model
+            (``CartPole-v1``) is judged by the mean returns of 100 seeded evaluation
+            episodes (``return_greedy``, ``return_stochastic``; ``return_max`` the most an
+            episode earns, where known: its time limit on CartPole).
         algo: one of :data:`ALGOS`.
-        timesteps: training budget; default the hyperparameter file's ``n_timesteps``.
+        timesteps: training budget in environment steps; default the hyperparameter
+            file's ``n_timesteps`` (REINFORCE: the most its updates can take; it stops after
+            ``n_iterations`` updates or on the first update past the budget).
         seed: seeds the agent and the environments (bandit: the tasks too).
         out: a directory for ``result.json`` (written last), ``report.txt``, ``curve.png``,
             the figures the env's truth names (``values.png`` on grid envs, ``control.png``
             for the LQ system, ``online.png`` for a bandit), the model (``model.zip`` for
-            SB3, ``model.npz`` for a tabular learner) and SB3's ``progress.csv`` (bandit:
+            SB3, ``model.npz`` for a tabular learner, ``model.pt`` for REINFORCE's network's
+            state dict) and SB3's ``progress.csv`` (bandit:
             the zip and the CSV in ``task-<i>/`` per task); checked for writability first.
             Non-finite metrics are written as null (JSON has no NaN or Infinity).
         hyperparams: an rl-zoo3 YAML file to read the entry from, a dict of overrides

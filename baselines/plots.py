@@ -15,6 +15,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import FuncFormatter
 
 from baselines.bandits import FigureData
 from baselines.lq import LQRun
@@ -299,14 +300,20 @@ def return_curve_figure(result: Comparison, path: Path) -> None:
     x = steps[-1] if steps else 0
     for name, marker in (("greedy", "o"), ("stochastic", "s")):
         ax.errorbar([x], [m[f"return_{name}"]], yerr=[m[f"return_{name}_se"]], fmt=marker,
-                    capsize=3, label=f"{name} policy, {m['eval_episodes']} evaluation "
-                    "episodes")  # fmt: skip
+                    capsize=3, label=f"{name} policy: mean ± s.e. of\n"
+                    f"{m['eval_episodes']} evaluation episodes")  # fmt: skip
     ax.set_ylim(bottom=0)
+    _steps_in_thousands(ax)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("return (undiscounted)")
     ax.set_title(run_title(result), fontsize=9)
     _outside_legend(ax)
     _save_figure(fig, path)
+
+
+def _steps_in_thousands(ax) -> None:
+    """Environment steps on the x axis as 25k, 50k, ... (six-digit labels run together)."""
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k" if x else "0"))
 
 
 def reinforce_ppo_figure(
@@ -329,6 +336,7 @@ def reinforce_ppo_figure(
         ax.axhline(return_max, color="k", lw=0.8, ls="--",
                    label=f"most an episode earns ({return_max:g})")  # fmt: skip
     ax.set_ylim(bottom=0)
+    _steps_in_thousands(ax)
     ax.set_xlabel("environment steps")
     ax.set_ylabel("mean training return")
     ax.set_title(title, fontsize=9)

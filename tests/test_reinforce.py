@@ -150,7 +150,7 @@ def test_a_learner_that_does_nothing_scores_as_the_uniform_policy():
 
 @pytest.mark.slow
 def test_reinforce_reaches_the_recycling_robots_exact_optimum():
-    """The shipped entry (step size 0.03) is optimal by 44k-48k steps in seeds 0-2."""
+    """The shipped entry (step size 0.05) is optimal from 28k-56k steps in seeds 0-4."""
     r = compare("RLBasics/RecyclingRobot-v0", algo="reinforce", timesteps=60_000, seed=0)
     m = r.metrics
     assert m["reached_optimum"] and m["policy_agreement"] == 1.0

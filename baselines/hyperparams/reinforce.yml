@@ -18,10 +18,11 @@ CartPole-v1:
   activation: relu
   init: keras
 
-# Géron's values reach the exact optimal policy's greedy choice in every state (seeds 0-2)
-# but leave the stochastic policy at 98-99% of the optimal return (normalised score
-# 0.9897, 0.9847, 0.9793 after 150 updates): short of the 1% the verdict asks. A step size
-# of 0.03 gets there by 44k-48k steps (seeds 0-2).
+# Géron's values reach the exact optimal policy's greedy choice in every state (seeds 0-4)
+# but leave the stochastic policy short of the 1% the verdict asks: normalised score 0.9897,
+# 0.9847, 0.9793, 0.8651, 0.9801 after 150 updates (seeds 0-4). Step size 0.03: optimal in
+# 4 of 5 within 100 updates (from 44k, 48k, 48k, -, 76k steps; seed 3 still 0.977 after 150
+# updates). Step size 0.05: optimal in 5 of 5, from 28k, 28k, 28k, 56k, 44k steps.
 RLBasics/RecyclingRobot-v0:
   n_iterations: 100
-  learning_rate: 0.03
+  learning_rate: 0.05

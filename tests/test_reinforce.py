@@ -166,6 +166,21 @@ class Uniform:
         return np.full((len(observations), 2), 0.5)
 
 
+def test_a_learner_that_does_nothing_on_cartpole_plays_as_the_uniform_policy():
+    """The near-miss on the no-model path: the stochastic policy of an untrained uniform
+    network, judged on the same seeded episodes, earns what the uniform actor earns."""
+    r = compare(
+        "CartPole-v1",
+        algo="reinforce",
+        timesteps=300,
+        seed=4,
+        hyperparams={"init": "uniform", "learning_rate": 1e-12},
+    )
+    uniform = RolloutTruth("CartPole-v1", 0.95, seed=4).judge(Uniform()).metrics
+    assert r.metrics["return_stochastic"] == uniform["return_stochastic"]
+    assert r.metrics["return_stochastic"] < 30 and not r.metrics["reached_optimum"]
+
+
 @pytest.mark.slow
 def test_reinforce_learns_on_cartpole_across_seeds():
     """50 updates (about 20k steps) lift the stochastic policy's mean return well above
@@ -263,6 +278,11 @@ def test_cli_json_and_out_on_cartpole(tmp_path, capsys):
     assert data["timesteps_trained"] >= 500 and data["eval_episodes"] == 100
     assert data["curve"][0]["return_train"] > 0
     assert {p.name for p in out.iterdir()} >= {"result.json", "curve.png", "model.pt"}
+
+
+def test_iterations_are_for_the_reinforce_figure_only():
+    with pytest.raises(SystemExit, match="--iterations is for the reinforce figure"):
+        main(["figure", "18-9", "--iterations", "3", "--no-dqn"])
 
 
 def test_cli_summary_on_a_tabular_env(capsys):

@@ -1,6 +1,8 @@
 """Many seeds of a tabular learner in one pass: the learners of :mod:`baselines.tabular` run
-for N seeds in lockstep on the native batched vector env (:mod:`rl_envs.vector`), with
-``(N, S, A)`` tables and array updates (no Python loop over the seeds at a step).
+for N seeds in lockstep on the native batched vector env (:mod:`rl_envs.vector`), every
+table one array over all seeds (``(A, N·S)``: action ``a`` of state ``s`` of seed ``i`` at
+``[a, i·S + s]``) and array updates (no Python loop over the seeds at a step; Monte Carlo
+learners back up an ended episode seed by seed).
 
     from baselines.batched import batched_learn
     results = batched_learn("RLBasics/CliffRoom-v0", "q-learning", range(64), steps=100_000)
@@ -63,7 +65,7 @@ from baselines.tabular import (
     td0_prediction,
 )
 from baselines.truth import Learned
-from rl_envs.checks import check_bool, check_gamma, check_int
+from rl_envs.checks import check_bool, check_gamma, check_seed
 from rl_envs.envs.base import check_range
 from rl_envs.vector import TabularVectorEnv
 
@@ -87,6 +89,8 @@ BATCHED: dict[str, tuple[Callable[..., TabularResult], dict[str, Any]]] = {
     "q-learning-f": (q_learning, {"kappa": 1.0}),
 }
 
+#: Up to this many actions, ε-greedy choices look their sets up in tables of 2^A entries.
+_CODED_MAX_A = 10
 _M32 = np.uint64(0xFFFFFFFF)
 _U32, _U11 = np.uint64(32), np.uint64(11)
 _TWO53 = float(2**53)
@@ -441,7 +445,7 @@ def _check_seeds(seeds: Sequence[int]) -> list[int]:
     out = list(seeds)
     if not out:
         raise ValueError("seeds must name at least one seed")
-    return [check_int("seeds[]", s, low=0) for s in out]
+    return [check_seed(f"seeds[{i}]", s) for i, s in enumerate(out)]
 
 
 def _eps(sched: _Schedule, t: NDArray[np.int64]) -> float | NDArray[np.float64]:
@@ -461,7 +465,7 @@ def _runs(T: NDArray, n: int, S: int) -> NDArray:
 def _chooser(run: _Lockstep) -> Callable[..., NDArray[np.int64]]:
     """ε-greedy over ``(A, N)`` values: by coded sets (:class:`_Greedy`) for up to 10
     actions, else :meth:`_Lockstep.epsilon_greedy` on the transposed values."""
-    if run.A <= 10:
+    if run.A <= _CODED_MAX_A:
         return _Greedy(run.A, run.model.action_mask, run.draws)
 
     def choose(values, t, available, eps, live):

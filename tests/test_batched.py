@@ -104,6 +104,14 @@ def test_env_kwargs_and_a_budget_that_is_not_a_multiple_of_eval_freq():
     _assert_equal_runs("RLBasics/RobotRoom-v0", "mc-es", [2], 777, 100, env_kwargs=kwargs)
 
 
+def test_the_generic_choice_for_many_actions_equals_the_coded_one(monkeypatch):
+    import baselines.batched as batched
+
+    monkeypatch.setattr(batched, "_CODED_MAX_A", 0)  # as for an env with > 10 actions
+    _assert_equal_runs("RLBasics/TicTacToe-v0", "q-learning", [0, 1], 600, 200)
+    _assert_equal_runs("RLBasics/CliffRoom-v0", "sarsa", [2], 600, 200)
+
+
 def test_one_seed_and_repeated_seeds():
     a, b = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4, 4], steps=500)
     (c,) = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4], steps=500)
@@ -184,7 +192,7 @@ def test_batched_runs_judge_masked_and_prediction_envs_as_compare():
     [
         (("RLBasics/GridWorld-v0", "afterstate-td", [0]), {}, ValueError, "algo must be one of"),
         (("RLBasics/GridWorld-v0", "q-learning", []), {}, ValueError, "at least one seed"),
-        (("RLBasics/GridWorld-v0", "q-learning", [-1]), {}, ValueError, "seeds"),
+        (("RLBasics/GridWorld-v0", "q-learning", [0, -1]), {}, ValueError, r"seeds\[1\]"),
         (("RLBasics/GridWorld-v0", "q-learning", [0]), {"alpha": 2.0}, ValueError, "alpha"),
         (("RLBasics/GridWorld-v0", "q-learning", [0]), {"lr": 0.1}, TypeError, "lr"),
         (("RLBasics/GridWorld-v0", "mc-es", [0]), {"exploring_starts": False}, TypeError,

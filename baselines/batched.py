@@ -33,8 +33,9 @@ bit). How:
   (:func:`baselines.tabular._mc_backup`).
 
 :func:`batched_runs` is the ``compare`` of many seeds: one :class:`Comparison` per seed,
-equal to ``compare(env_id, algo=algo, seed=s, ...)`` except its wall time; the judging of the
-snapshots is shared where they hold the same greedy policy (:func:`_shared`).
+equal to ``compare(env_id, algo=algo, seed=s, ...)`` except its wall time; the seeds share one
+truth, which judges a greedy policy it has judged before from its cache
+(``TabularTruth._greedy_cache``).
 """
 
 from __future__ import annotations
@@ -889,7 +890,7 @@ def batched_runs(
     start = time.perf_counter()
     env = gym.make(plan.env_id, **plan.env_kwargs)
     try:
-        truth = _shared(truth_for(env, gamma=plan.gamma))
+        truth = truth_for(env, gamma=plan.gamma)
     finally:
         env.close()
     entry = {k: v for k, v in plan.entry.items() if k != "n_timesteps"}
@@ -931,32 +932,3 @@ def batched_runs(
         )
         out.append(result)
     return out
-
-
-def _shared(truth: Any) -> Any:
-    """``truth`` judging a ``Q`` with the greedy policy's exact evaluation reused where an
-    earlier snapshot (of any seed) had the same greedy sets: that part of a judgement
-    (``TabularTruth._judge_greedy``) is a function of the sets alone, and converged runs
-    repeat it at every evaluation. The judgements are the truth's own, number for number
-    (tests/test_batched.py)."""
-    from baselines.truth import TabularTruth
-    from baselines.truth.core import greedy_actions
-
-    if not isinstance(truth, TabularTruth):
-        return truth
-    judge_greedy = truth._judge_greedy
-    mask = truth.model.action_mask
-    cache: dict[bytes, tuple[dict[str, Any], dict[str, NDArray]]] = {}
-
-    def cached(scores: NDArray[np.float64]) -> tuple[dict[str, Any], dict[str, NDArray]]:
-        key = greedy_actions(scores, mask).tobytes()
-        if not mask.all():  # the unmasked deployment's sets count too
-            key += greedy_actions(scores).tobytes()
-        if key not in cache:
-            cache[key] = judge_greedy(scores)
-        metrics, arrays = cache[key]
-        metrics = {k: list(v) if isinstance(v, list) else v for k, v in metrics.items()}
-        return metrics, {k: v.copy() for k, v in arrays.items()}
-
-    object.__setattr__(truth, "_judge_greedy", cached)  # this truth only: made for the batch
-    return truth

@@ -8,7 +8,8 @@ Taxi) are judged on the model read off their ``P`` table.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
@@ -39,6 +40,10 @@ from rl_envs.solvers import (
     reachable_states,
 )
 from rl_envs.text import format_grid, policy_symbols, symbol_grid
+
+#: Bytes of greedy judgements a :class:`TabularTruth` keeps (its arrays; a larger one is not
+#: kept): 4 MiB is some 300 judgements of GridWorld, a few of a 10^5-state room.
+GREEDY_CACHE_BYTES = 4 * 2**20
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,12 @@ class TabularTruth:
     solution: Solution
     return_optimal: float
     return_uniform: float
+    #: The greedy policy's judgement by its greedy sets (:meth:`_judge_greedy` is a function
+    #: of the sets alone): converged runs, and a batch's seeds, repeat the same sets at every
+    #: evaluation. Least recently used first, at most :data:`GREEDY_CACHE_BYTES`; not pickled.
+    _greedy_cache: OrderedDict = field(
+        default_factory=OrderedDict, init=False, repr=False, compare=False
+    )
 
     @classmethod
     def from_env(cls, env: Any, gamma: float | None = None) -> TabularTruth:
@@ -110,6 +121,14 @@ class TabularTruth:
             return_optimal=float(model.initial @ sol.V),
             return_uniform=float(model.initial @ v_uniform),
         )
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_greedy_cache"] = OrderedDict()  # a cache: rebuilt where it is used
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
     @property
     def model(self) -> TabularModel:
@@ -164,10 +183,37 @@ class TabularTruth:
 
     def _judge_greedy(self, scores: NDArray[np.float64]) -> tuple[dict[str, Any], dict]:
         """The greedy policy (uniform over each state's set at the maximum), exactly: its
-        agreement with the optimal actions, its value, and where it goes from the start."""
+        agreement with the optimal actions, its value, and where it goes from the start.
+
+        A function of the greedy sets alone (on the available actions, and, on an env with
+        unavailable actions, on all of them), so judged once per distinct sets and then
+        read from :attr:`_greedy_cache` (copies: a caller may change what it is given)."""
+        mask = self.model.action_mask
+        chosen = greedy_actions(scores, mask)  # available actions only
+        key = chosen.tobytes()
+        if not mask.all():
+            key += greedy_actions(scores).tobytes()
+        cache = self._greedy_cache
+        if key in cache:
+            cache.move_to_end(key)
+            metrics, arrays = cache[key]
+        else:
+            metrics, arrays = self._judge_greedy_sets(chosen, scores)
+            size = sum(a.nbytes for a in arrays.values())
+            if size <= GREEDY_CACHE_BYTES:
+                cache[key] = metrics, arrays
+                while sum(a.nbytes for _, b in cache.values() for a in b.values()) > (
+                    GREEDY_CACHE_BYTES
+                ):
+                    cache.popitem(last=False)
+        metrics = {k: list(v) if isinstance(v, list) else v for k, v in metrics.items()}
+        return metrics, {k: v.copy() for k, v in arrays.items()}
+
+    def _judge_greedy_sets(
+        self, chosen: NDArray[np.bool_], scores: NDArray[np.float64]
+    ) -> tuple[dict[str, Any], dict]:
         m, sol = self.model, self.solution
         live, mask = ~m.terminal, m.action_mask
-        chosen = greedy_actions(scores, mask)  # available actions only
         greedy = uniform_over(chosen)
         V_greedy, improper = _evaluate(m, greedy, self.gamma, self.horizon)
         J_greedy = float(m.initial @ V_greedy)

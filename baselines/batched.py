@@ -66,7 +66,7 @@ from baselines.tabular import (
     td0_prediction,
 )
 from baselines.truth import Learned
-from rl_envs.checks import check_bool, check_gamma, check_seed
+from rl_envs.checks import check_bool, check_gamma, check_seed, check_size
 from rl_envs.envs.base import check_range
 from rl_envs.vector import TabularVectorEnv
 
@@ -92,6 +92,12 @@ BATCHED: dict[str, tuple[Callable[..., TabularResult], dict[str, Any]]] = {
 
 #: Up to this many actions, ε-greedy choices look their sets up in tables of 2^A entries.
 _CODED_MAX_A = 10
+#: Seeds one batch runs at most (checked before anything is built).
+MAX_SEEDS = 100_000
+#: The (N, S, A) tables a batch keeps (visits, Q or returns, a policy, a snapshot), at 8
+#: bytes a number: the estimate :data:`MAX_BATCH_BYTES` bounds before any is allocated.
+TABLES_PER_SEED = 4
+MAX_BATCH_BYTES = 4 * 2**30
 _M32 = np.uint64(0xFFFFFFFF)
 _U32, _U11 = np.uint64(32), np.uint64(11)
 _TWO53 = float(2**53)
@@ -313,6 +319,12 @@ class _Lockstep:
             )
         self.S = int(base.single_observation_space.n)
         self.A = int(base.single_action_space.n)
+        check_size(
+            f"{self.n:,} seeds in lockstep on {env_id}",
+            TABLES_PER_SEED * 8 * self.n * self.S * self.A,
+            MAX_BATCH_BYTES,
+            way_past="run fewer seeds at once",
+        )
         self.budget = _positive("steps", steps)
         self.gamma = check_gamma(base.gamma if gamma is None else gamma)
         self.callback = callback
@@ -443,10 +455,12 @@ class _Lockstep:
 
 
 def _check_seeds(seeds: Sequence[int]) -> list[int]:
-    out = list(seeds)
-    if not out:
+    n = len(seeds)
+    if not n:
         raise ValueError("seeds must name at least one seed")
-    return [check_seed(f"seeds[{i}]", s) for i, s in enumerate(out)]
+    if n > MAX_SEEDS:
+        raise ValueError(f"seeds: {n:,} seeds in one batch, more than {MAX_SEEDS:,}: split them")
+    return [check_seed(f"seeds[{i}]", s) for i, s in enumerate(seeds)]  # a seed twice: twins
 
 
 def _eps(sched: _Schedule, t: NDArray[np.int64]) -> float | NDArray[np.float64]:
@@ -868,10 +882,13 @@ def batched_runs(
     tasks: int | None = None,
     gamma: float | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[Any]:
     """``[compare(env_id, algo=algo, seed=s, timesteps=..., ...) for s in seeds]`` in one
     pass: one :class:`~baselines.comparison.Comparison` per seed, equal to compare's (its
-    ``wall_seconds`` is the batch's, shared out evenly)."""
+    ``wall_seconds`` is the batch's, shared out evenly). ``progress(steps, budget)`` is
+    called at each exact evaluation with the most steps any seed has taken (a bar's hook:
+    ``rlbasics compare --seeds``)."""
     from baselines.plan import plan_run
     from baselines.training import TrainingRun, _result
     from baselines.truth import curve_row, truth_for
@@ -904,6 +921,8 @@ def batched_runs(
             history.pop()
         history.append(curve_row(truth, judgement, step))
         last[i] = judgement
+        if progress is not None:
+            progress(step, plan.budget)
 
     agents = batched_learn(
         plan.env_id,

@@ -92,12 +92,142 @@ def _writable(out: str) -> Path:
 # ------------------------------------------------------------------------------ compare
 
 
+#: Seeds ``compare --seeds`` runs at most (a batch's bound: baselines.batched.MAX_SEEDS).
+MAX_SEEDS = 100_000
+
+
+def seeds_type(text: str) -> list[int]:
+    """``--seeds``: seeds and ranges separated by commas, ``0-99`` or ``0,3,7`` or ``0-4,9``:
+    each a valid seed, each range ascending, no seed twice, at most :data:`MAX_SEEDS`
+    (counted before any list is built)."""
+    parts, total = [], 0
+    for part in text.split(","):
+        lo, dash, hi = part.strip().partition("-")
+        try:
+            a = seed_type(lo)
+            b = seed_type(hi) if dash else a
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(
+                f"seeds must be seeds and ranges separated by commas, e.g. 0-99 or 0,3,7 "
+                f"({exc}), got {text!r}"
+            ) from None
+        if b < a:
+            raise argparse.ArgumentTypeError(f"seeds: range {part.strip()!r} runs backwards")
+        total += b - a + 1
+        if total > MAX_SEEDS:
+            raise argparse.ArgumentTypeError(
+                f"seeds: more than {MAX_SEEDS:,} seeds in {text!r}: split them"
+            )
+        parts.append((a, b))
+    seeds = [s for a, b in parts for s in range(a, b + 1)]
+    if len(set(seeds)) < len(seeds):
+        raise argparse.ArgumentTypeError(f"seeds: a seed is named twice in {text!r}")
+    return seeds
+
+
+def _compare_seeds(args: argparse.Namespace) -> int:
+    """``compare --seeds``: a tabular learner's seeds in one batch (baselines.batched, each
+    seed's result equal to its own run), any other learner's one after the other; with
+    ``--out``, one folder per seed (``DIR/seed-<s>/``), each run on its own."""
+    from baselines import compare
+    from baselines.batched import BATCHED, batched_runs
+    from baselines.files import to_json
+
+    env_kwargs = dict(getattr(args, "env_kwarg", []))
+    common = dict(
+        timesteps=args.timesteps,
+        hyperparams=args.hyperparams,
+        eval_freq=args.eval_freq,
+        tasks=args.tasks,
+        gamma=args.gamma,
+        env_kwargs=env_kwargs,
+    )
+    batched = args.algo in BATCHED and args.out is None and len(args.seeds) > 1
+    with _needs_extra("compare"):
+        try:
+            if batched:
+                from tqdm import tqdm
+
+                bar = tqdm(desc=f"{len(args.seeds)} seeds in one batch", unit="step",
+                           file=sys.stderr, disable=True if args.no_progress else None)  # fmt: skip
+
+                def progress(steps: int, budget: int) -> None:
+                    bar.total = budget
+                    bar.update(max(steps - bar.n, 0))
+
+                try:
+                    results = batched_runs(
+                        args.env_id, args.algo, args.seeds, progress=progress, **common
+                    )
+                finally:
+                    bar.close()
+            else:
+                results = [
+                    compare(
+                        args.env_id,
+                        algo=args.algo,
+                        seed=seed,
+                        out=None if args.out is None else Path(args.out) / f"seed-{seed}",
+                        progress_bar=not args.no_progress,
+                        **common,
+                    )
+                    for seed in args.seeds
+                ]
+        except (ValueError, TypeError, OSError, RuntimeError) as exc:
+            raise SystemExit(f"rlbasics: {error_line(exc)}") from None
+    if args.json:
+        print(to_json([r.to_dict() for r in results], indent=2))
+        return 0
+    print(_seeds_table(args.seeds, results))
+    if args.out:
+        print(f"\nwrote {args.out}/: " + ", ".join(f"seed-{s}/" for s in args.seeds))
+    return 0
+
+
+def _seeds_table(seeds: list[int], results: list[Any]) -> str:
+    """One line per seed (the metrics its kind has) and how many reached the optimum."""
+    import numpy as np
+
+    keys = [
+        ("normalized_score", "score", "{:.4f}"),
+        ("policy_agreement", "agreement", "{:.3f}"),
+        ("value_error_max", "value err max", "{:.4g}"),
+        ("return_greedy", "return (greedy)", "{:.4g}"),
+    ]
+    keys = [k for k in keys if any(r.metrics.get(k[0]) is not None for r in results)]
+    head = ["seed", *(label for _, label, _ in keys), "optimal from"]
+    rows = []
+    for seed, r in zip(seeds, results, strict=True):
+        cells = [str(seed)]
+        for key, _, fmt in keys:
+            v = r.metrics.get(key)
+            cells.append("-" if v is None else fmt.format(v))
+        cells.append("-" if r.steps_to_optimal is None else f"{r.steps_to_optimal:,}")
+        rows.append(cells)
+    widths = [max(len(c) for c in col) for col in zip(head, *rows, strict=True)]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True))
+             for cells in [head, *rows]]  # fmt: skip
+    reached = sum(r.steps_to_optimal is not None for r in results)
+    first = results[0]
+    lines.append(f"\n{first.env_id}, {first.algo}: optimal to the end in {reached} of "
+                 f"{len(results)} seeds")  # fmt: skip
+    scores = [r.metrics.get("normalized_score") for r in results]
+    if all(v is not None for v in scores):
+        from baselines.report import iqm
+
+        lines.append(f"normalised score: mean {np.mean(scores):.4f}, IQM {iqm(scores):.4f}, "
+                     f"min {min(scores):.4f}")  # fmt: skip
+    return "\n".join(lines)
+
+
 def cmd_compare(args: argparse.Namespace) -> int:
     with _needs_extra("compare", "baselines"):
         from baselines import ALGOS, compare
         from baselines.files import to_json
     if args.algo not in ALGOS:
         raise SystemExit(f"rlbasics: unknown algo {args.algo!r}; known: {', '.join(ALGOS)}")
+    if getattr(args, "seeds", None) is not None:
+        return _compare_seeds(args)
     with _needs_extra("compare"):  # a learner's own imports: SB3, torch, PyYAML
         try:
             result = compare(
@@ -151,7 +281,17 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
         help="training budget (default: the shipped hyperparameters' n_timesteps; "
         "reinforce: the most its updates take)",
     )
-    p.add_argument("--seed", type=seed_type, default=0)
+    seed = p.add_mutually_exclusive_group()
+    seed.add_argument("--seed", type=seed_type, default=0)
+    seed.add_argument(
+        "--seeds",
+        type=seeds_type,
+        default=None,
+        metavar="SEEDS",
+        help="several seeds, e.g. 0-99 or 0,3,7: a table of their results (--json: a list, "
+        "one object per seed); a tabular learner runs them in one batch, each seed's result "
+        "equal to its own run",
+    )
     p.add_argument(
         "--gamma",
         type=gamma_type,
@@ -160,7 +300,10 @@ def _add_compare(sub: argparse._SubParsersAction) -> None:
         "textbook gamma; needed for gymnasium's toy_text envs, e.g. FrozenLake-v1)",
     )
     p.add_argument(
-        "--out", default=None, help="directory for the model, result.json, report and PNG figures"
+        "--out",
+        default=None,
+        help="directory for the model, result.json, report and PNG figures (--seeds: one "
+        "folder per seed, DIR/seed-<s>/)",
     )
     p.add_argument(
         "--hyperparams",

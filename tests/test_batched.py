@@ -203,3 +203,19 @@ def test_batched_runs_judge_masked_and_prediction_envs_as_compare():
 def test_bad_arguments_are_named(args, kwargs, error, match):
     with pytest.raises(error, match=match):
         batched_learn(*args, steps=100, **kwargs)
+
+
+def test_a_batch_too_big_for_memory_is_refused_before_it_is_built():
+    import tracemalloc
+
+    from baselines.batched import MAX_SEEDS
+
+    tracemalloc.start()
+    with pytest.raises(ValueError, match=r"90,000 seeds in lockstep on RLBasics/TicTacToe-v0 "
+                       r"would need about [\d.]+ GiB .* run fewer seeds at once"):  # fmt: skip
+        batched_learn("RLBasics/TicTacToe-v0", "q-learning", range(90_000), steps=10)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 2**28  # refused from the estimate: not a table of the 82 GiB was built
+    with pytest.raises(ValueError, match=f"more than {MAX_SEEDS:,}: split them"):
+        batched_learn("RLBasics/GridWorld-v0", "q-learning", range(MAX_SEEDS + 1), steps=10)

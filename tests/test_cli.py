@@ -329,3 +329,71 @@ def test_a_full_disk_is_one_line(capsys, monkeypatch, tmp_path, argv):
     code, line = error_line(capsys, [*argv, "--out", str(tmp_path)])
     assert code == 1 and line.startswith(f"rlbasics: cannot write {tmp_path}/")
     assert line.endswith("No space left on device")
+
+
+# ------------------------------------------------------------------ compare --seeds
+def _without_times(row: dict) -> dict:
+    return {k: v for k, v in row.items() if k != "wall_seconds"}
+
+
+@pytest.mark.parametrize(
+    ("env_id", "algo"),
+    [
+        ("RLBasics/CliffRoom-v0", "q-learning"),  # batched: one lockstep pass
+        ("RLBasics/TicTacToe-v0", "afterstate-td"),  # not batched: one run after another
+    ],
+)
+def test_compare_seeds_prints_each_seeds_own_result(capsys, env_id, algo):
+    from baselines import compare
+
+    argv = ["compare", env_id, "--algo", algo, "--timesteps", "3000", "--no-progress"]
+    rows = json.loads(run(capsys, *argv, "--seeds", "0-1,5", "--json"))
+    assert [row["seed"] for row in rows] == [0, 1, 5]
+    for row in rows:
+        alone = compare(env_id, algo=algo, timesteps=3000, seed=row["seed"])
+        assert _without_times(row) == _without_times(json.loads(to_json_text(alone)))
+    assert rows[0]["curve"] != rows[1]["curve"]  # the seeds are not one run three times
+    table = run(capsys, *argv, "--seeds", "0-1,5")
+    reached = sum(row["steps_to_optimal"] is not None for row in rows)
+    assert f"optimal to the end in {reached} of 3 seeds" in table
+    score = f"{rows[2]['normalized_score']:.4f}"
+    assert re.search(rf"^\s+5\s+{re.escape(score)}\s", table, re.M)
+
+
+def to_json_text(result) -> str:
+    from baselines.files import to_json
+
+    return to_json(result.to_dict())
+
+
+def test_compare_seeds_with_out_writes_a_folder_per_seed(capsys, tmp_path):
+    out = run(capsys, "compare", "RLBasics/RecyclingRobot-v0", "--algo", "sarsa",
+              "--timesteps", "1000", "--no-progress", "--seeds", "2,4", "--out",
+              str(tmp_path / "o"))  # fmt: skip
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["seed-2", "seed-4"]
+    for s in (2, 4):
+        assert json.loads((tmp_path / "o" / f"seed-{s}" / "result.json").read_text())["seed"] == s
+    assert "seed-2/, seed-4/" in out
+
+
+@pytest.mark.parametrize(
+    ("seeds", "match"),
+    [
+        ("0-3,2", "a seed is named twice"),
+        ("3-1", "range '3-1' runs backwards"),
+        ("0-100000", "more than 100,000 seeds"),
+        ("0-x", "seeds and ranges separated by commas, e.g. 0-99"),
+        ("-1", "seeds and ranges separated by commas"),
+    ],
+)
+def test_bad_seeds_are_refused_naming_the_argument(capsys, seeds, match):
+    with pytest.raises(SystemExit):
+        main(["compare", "RLBasics/GridWorld-v0", "--algo", "q-learning", "--seeds", seeds])
+    err = capsys.readouterr().err
+    assert "argument --seeds" in err and match in err
+
+
+def test_seed_and_seeds_exclude_each_other(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "RLBasics/GridWorld-v0", "--seed", "1", "--seeds", "0-2"])
+    assert "not allowed with argument --seed" in capsys.readouterr().err

@@ -85,22 +85,41 @@ RLBasics/KArmedBandit-v0:
   exploration_fraction: 0.1
   exploration_final_eps: 0.05
 
-# Géron's MDP: a linear Q on the one-hot state is a table. Rewards reach ±50 (q* up to 50):
+# Géron's MDP: a linear Q on the one-hot state is a table. Rewards reach ±50 (q* up to 54):
 # trained on rewards x 0.02 (Q̂ divided back before judging); unscaled, Q̂ overestimates by 70.
+# Tuned at γ = 0.95 (--gamma 0.95, or env_kwargs gamma = 0.95 with this gamma replaced:
+# sweeps/deep.toml), where the optimum goes through the fire in s1 (Q* 1.1798 against
+# 1.1208 for staying put): at a fixed point s1 ranks its actions right once Q̂(s1, a2) > 0
+# (staying is worth γ max Q̂(s1)), so what matters is fitting each target network closely:
+# 256 samples a batch, one gradient step every 4 env steps, the target copied every 100 of
+# them, the step size annealed from 0.01 to 0 over 60k steps. Measured, seeds 0-4, γ = 0.95:
+# optimal at 60k in 5 of 5, held from 57.6k, 56.4k, 54k, 55.2k, 58.8k (as the step size
+# nears 0); γ = 0.9: 5 of 5, from 0, 1.2k, 1.2k, 1.2k, 0 (the untrained table ranks s0
+# and s1 right by chance in seeds 0 and 4). Q̂ overestimates everywhere (V̂(s2) 56-59 for
+# 53.9).
+# The same at 40k steps: 4 of 5 at γ = 0.95 (from 35.2k, 31.2k, 39.2k, 24k; seed 3 stays
+# put in s1), 5 of 5 at 0.9. The entry before (10k steps, batch 64, a gradient step per env
+# step, target every 100, lin_0.02): 3 of 5 at γ = 0.95 (from 9.2k-10k of 10k), 5 of 5 at
+# 0.9 (4k-7.2k). Not better at γ = 0.95 (10k steps on seeds 0 and 4, the old entry's
+# failures, unless noted): 20k steps (seed 0 fails), target every 50 with batch 128 and
+# lin_0.03 (0 of 2), 3-step returns (0 of 2: Q̂(s1, a2) -1.2 and -2.1), Polyak targets
+# (tau 0.01 every step) with batch 256 (0 of 2), uniformly random behaviour with batch 256
+# (1 of 2), batch 256 alone (1 of 2), SGD at lin_1.0 (seeds 0-4: 3 of 5). SB3's defaults
+# (60k steps): DEFAULTS
 RLBasics/ThreeStateMDP-v0:
-  n_timesteps: !!float 10000
+  n_timesteps: !!float 60000
   policy: 'MlpPolicy'
   gamma: 0.9
   env_wrapper:
     - baselines.wrappers.ScaleReward:
         scale: 0.02
   policy_kwargs: "dict(net_arch=[])"
-  learning_rate: lin_0.02
-  buffer_size: 10000
+  learning_rate: lin_0.01
+  buffer_size: 60000
   learning_starts: 500
-  batch_size: 64
-  train_freq: 1
+  batch_size: 256
+  train_freq: 4
   gradient_steps: 1
-  target_update_interval: 100
+  target_update_interval: 400
   exploration_fraction: 0.5
   exploration_final_eps: 0.2

@@ -97,3 +97,34 @@ RLBasics/LinearQuadratic-v0:
   ent_coef: 0.03
   clip_range: lin_0.3
   max_grad_norm: !!float 1e9
+
+# Géron's MDP: maskable-ppo.yml's entry for plain PPO, which samples all three actions
+# everywhere (s1's a1 and s2's a0, a2 do what an available action of that state does; the
+# greedy policy is judged on the available actions, the stochastic one as the env executes
+# it). Tuned at γ = 0.95 (--gamma 0.95, or env_kwargs gamma = 0.95 with this gamma replaced:
+# sweeps/deep.toml), where the optimal policy goes through the fire in s1; what gets PPO
+# there is maskable-ppo.yml's list (20-step truncated episodes, one-step advantages, clip
+# 0.1, a small entropy bonus in reward units, a constant step size). Measured, seeds 0-4:
+# optimal at 100k in 5 of 5 at γ = 0.95, held from 100k (the last evaluation only: at
+# P(fire in s1) 0.73; run on to 150k, seed 0 holds from 99k), 56k, 78k, 72k and 80k, the
+# stochastic policies within 0.4% of the optimum; at γ = 0.9 in 5 of 5, from 14k, 12k, 14k,
+# 14k and 16k (s1's "stay" split over a0 and its stand-in a1).
+RLBasics/ThreeStateMDP-v0:
+  n_timesteps: !!float 100000
+  policy: 'MlpPolicy'
+  gamma: 0.9
+  n_envs: 8
+  env_wrapper:
+    - gymnasium.wrappers.TimeLimit:
+        max_episode_steps: 20
+    - baselines.wrappers.ScaleReward:
+        scale: 0.02
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: 0.05
+  n_steps: 64
+  batch_size: 256
+  n_epochs: 10
+  gae_lambda: 0.0
+  clip_range: 0.1
+  ent_coef: 0.001
+  normalize_advantage: false

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from baselines.algos import ALGOS
 from baselines.compare import REQUIRED_KEYS
 from baselines.sweep import (
     RunConfig,
@@ -23,6 +24,7 @@ from baselines.sweep import (
     SweepError,
     _run_local,
     load_results,
+    load_sweep,
     parse_sweep,
     run_one,
     run_sweep,
@@ -563,3 +565,14 @@ def test_a_batched_sweep_reports_what_the_runs_alone_report(tmp_path):
     assert a.drop(columns=[c for c in a.columns if "second" in c]).equals(
         b.drop(columns=[c for c in b.columns if "second" in c])
     )
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((Path(__file__).resolve().parents[1] / "sweeps").glob("*.toml")),
+    ids=lambda p: p.name,
+)
+def test_every_shipped_sweep_file_plans(path):
+    # every run of the file goes through compare's own checks (plan_run) when it is loaded
+    sweep = load_sweep(path)
+    assert sweep.runs and all(run.algo in ALGOS for run in sweep.runs)

@@ -108,7 +108,9 @@ RLBasics/LinearQuadratic-v0:
 # optimal at 100k in 5 of 5 at γ = 0.95, held from 100k (the last evaluation only: at
 # P(fire in s1) 0.73; run on to 150k, seed 0 holds from 99k), 56k, 78k, 72k and 80k, the
 # stochastic policies within 0.4% of the optimum; at γ = 0.9 in 5 of 5, from 14k, 12k, 14k,
-# 14k and 16k (s1's "stay" split over a0 and its stand-in a1).
+# 14k and 16k (s1's "stay" split over a0 and its stand-in a1). SB3's defaults (one env,
+# 2048-step rollouts, 100k steps, seed 0): not optimal at γ = 0.95 (stays put in s1:
+# P(fire) 0.017) nor at 0.9 (greedy policy optimal, stochastic score 0.918).
 RLBasics/ThreeStateMDP-v0:
   n_timesteps: !!float 100000
   policy: 'MlpPolicy'

@@ -46,21 +46,29 @@ RLBasics/ThreeStateMDP-v0:
 
 # Tic-tac-toe against the random opponent (γ = 1; the exact optimum wins 191/192, opening
 # in a corner; the centre wins 95/96). A table (net_arch=[]) of move preferences, Monte
-# Carlo advantages (gae_lambda 1: the return is the game's result). Not at the optimum:
-# measured at 200k steps, seeds 0 and 1 both open in the centre and then play optimally in
-# 99% of the positions they reach (greedy P(win) 95/96, normalised score 0.9873; their
-# stochastic policies win 0.984); the issue's 16k steps gave 0.904. The corner's
-# edge over the centre, 1/192, is what PPO does not resolve here. Not better (seed 0):
-# lin_0.01 over 100k (P(win) 0.984), clip 0.1 with a constant step size (95/96 again),
-# plus an entropy bonus (0.987), SGD (0.958).
+# Carlo advantages (gae_lambda 1: the return is the game's result). Under a random
+# continuation the centre is the better opening (0.693 against the corner's 0.607), so PPO
+# first learns the centre; the corner is better only once the replies after it are nearly
+# perfect. What gets it there: 32 envs (rollouts of 8,192 steps, so each update moves the
+# empty board's preferences by one clipped step while the rarely reached positions get 4x
+# the data of 8 envs), a large step size annealed to 0 (lin_0.2) with 20 epochs, and 600k
+# steps. Measured, seeds 0-4: greedy P(win) exactly 191/192, optimal in every position its
+# own play reaches, in 4 of 5 (held from 528k, 420k, 456k and 468k; about 5 minutes a
+# seed on a free core); seed 3 opens in the centre (95/96). reached_optimum stays False:
+# it asks for the optimal move in all 2,423 positions, most of which this play never
+# reaches. At 400k: 3 of 5 (seeds 2 and 3 not). Not better (seed 0, 200k): 8 envs with
+# lin_0.03 (the old entry: 95/96 from the centre on seeds 0 and 1), lin_0.1/lin_0.2 with
+# 20 epochs (379/384), entropy schedules decaying from 0.05-0.2 to 0 by 50-100% of the run
+# (all open in the centre: any entropy bonus favours it), constant ent_coef 0.003-0.1,
+# clip 0.05, 3 epochs, SGD; 64 envs at 400k: 2 of 4.
 RLBasics/TicTacToe-v0:
-  n_timesteps: !!float 200000
+  n_timesteps: !!float 600000
   policy: 'MlpPolicy'
-  n_envs: 8
+  n_envs: 32
   policy_kwargs: "dict(net_arch=[])"
-  learning_rate: lin_0.03
+  learning_rate: lin_0.2
   n_steps: 256
   batch_size: 512
-  n_epochs: 10
+  n_epochs: 20
   gae_lambda: 1.0
   ent_coef: 0.0

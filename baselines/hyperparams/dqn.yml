@@ -107,7 +107,7 @@ RLBasics/KArmedBandit-v0:
 # (1 of 2), batch 256 alone (1 of 2), SGD at lin_1.0 (seeds 0-4: 3 of 5). SB3's defaults
 # (60k steps, unscaled rewards): 5 of 5 at γ = 0.95, from 31.2k-32.4k, but for the wrong
 # reason: they overestimate by ~20 (Q̂(s1, a2) 20 for 1.18, V̂(s2) 70-81 for 53.9), and the
-# same overestimation sends all 5 through the fire at γ = 0.9 (0 of 5; Q̂(s1, a2) 12.7 for
+# same overestimation sends all 5 through the fire at γ = 0.9 (0 of 5; Q̂(s1, a2) 12.5 for
 # -4.88). At the old 10k budget they were 0 of 5 at γ = 0.95, 5 of 5 at 0.9.
 RLBasics/ThreeStateMDP-v0:
   n_timesteps: !!float 60000

@@ -109,8 +109,8 @@ RLBasics/LinearQuadratic-v0:
 # P(fire in s1) 0.73; run on to 150k, seed 0 holds from 99k), 56k, 78k, 72k and 80k, the
 # stochastic policies within 0.4% of the optimum; at γ = 0.9 in 5 of 5, from 14k, 12k, 14k,
 # 14k and 16k (s1's "stay" split over a0 and its stand-in a1). SB3's defaults (one env,
-# 2048-step rollouts, 100k steps, seed 0): not optimal at γ = 0.95 (stays put in s1:
-# P(fire) 0.017) nor at 0.9 (greedy policy optimal, stochastic score 0.918).
+# 2048-step rollouts, 100k steps): 0 of 5 at γ = 0.95 (all stay put in s1, P(fire)
+# 0.0002-0.08), 1 of 5 at 0.9 (seed 3 from 48k; the others' stochastic scores 0.918-0.989).
 RLBasics/ThreeStateMDP-v0:
   n_timesteps: !!float 100000
   policy: 'MlpPolicy'

@@ -110,6 +110,8 @@ def test_seeds_as_a_list_and_repeated_runs_once():
         ('"q-learning", "sarsa"', '"sarsa"', 10, "hyperparams for q-learning, which this grid"),
         ("alpha = [0.1, 0.5]", "alpha = 2026-12-15", 11, "must be a number, string, boolean"),
         ('name = "demo"', 'name = "demo', 1, "not TOML"),
+        # an empty list sweeps over nothing: the grid would silently run no q-learning
+        ("alpha = [0.1, 0.5]", "alpha = []", 11, "hyperparams.q-learning.alpha = [] sweeps no"),
     ],
 )
 def test_a_bad_sweep_file_names_the_line_and_the_valid_values(old, new, line, message):

@@ -443,6 +443,14 @@ def _hyperparams(scope: _Scope, algos: Sequence[str]) -> _Overrides:
                 scope.fail(
                     at, ("hyperparams", algo), f"hyperparams.{algo} must be a table of values"
                 )
+            for key, value in params.items():
+                if isinstance(value, list) and not value:  # swept over nothing: no runs
+                    scope.fail(
+                        at, ("hyperparams", algo, key),
+                        f"hyperparams.{algo}.{key} = [] sweeps no value, so the grid would "
+                        f"run no {algo} at all: give one or more values (a list is swept), "
+                        f"or [[]] for the one value []",
+                    )  # fmt: skip
             merged, where_set = out.get(algo, ({}, {}))
             out[algo] = ({**merged, **params}, {**where_set, **dict.fromkeys(params, at)})
     return out

@@ -3,8 +3,9 @@
 # decays linearly from X to 0 over n_timesteps. Measured against the exact optimum:
 # docs/guides/sb3.md.
 
-# Géron's MDP: DQN's entry (a linear Q on the one-hot state, rewards x 0.02) with 25
-# quantiles. No gamma here: compare sets the one the truth uses (rl-zoo3 users add it).
+# Géron's MDP: DQN's entry as it was before issue 20 (10k steps; a linear Q on the one-hot
+# state, rewards x 0.02) with 25 quantiles. No gamma here: compare sets the one the truth
+# uses (rl-zoo3 users add it).
 # Measured at γ = 0.9 (the env's own): optimal from 6.5k (seed 0) and 1k (seed 1) steps.
 # At γ = 0.95 it is not: Q̂ underestimates going through the fire in s1 by 3-5 (Q*
 # 1.1798, a gap of 0.059 to staying put), at 10k steps (seeds 0-1) and at 40k with

@@ -623,8 +623,7 @@ def _n_step_td(
     run.report(read, None)
     s, _ = run.reset()
     while run.running:
-        u = run.draws.random(run.live & ~run.ended)
-        a = (cum[s] <= (u * total[s])[:, None]).sum(axis=1)
+        a = _sample_rows(run, cum, total, s)
         t, r, terminated, _, _, go, end, _ = run.step(s, a)
         slot = length % n
         ring_s[rows, slot] = np.where(go, s, ring_s[rows, slot])
@@ -664,6 +663,13 @@ def _sampling_rows(pi: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
     cum = np.array([np.cumsum(row) for row in pi])
     total = np.array([row.sum() for row in pi])
     return cum, total
+
+
+def _sample_rows(run: _Lockstep, cum: NDArray, total: NDArray, s: NDArray) -> NDArray:
+    """Each run's action in its state ``s[i]`` under the fixed policy of
+    :func:`_sampling_rows`: one uniform per run that steps, as ``_Run.sample`` draws it."""
+    u = run.draws.random(run.live & ~run.ended)
+    return (cum[s] <= (u * total[s])[:, None]).sum(axis=1)
 
 
 # ---------------------------------------------------------------------------- Monte Carlo
@@ -716,8 +722,7 @@ def _mc_prediction(
     run.report(read, None)
     s, _ = run.reset()
     while run.running:
-        u = run.draws.random(run.live & ~run.ended)
-        a = (cum[s] <= (u * total[s])[:, None]).sum(axis=1)
+        a = _sample_rows(run, cum, total, s)
         t, r, terminated, truncated, _, go, end, _ = run.step(s, a)
         episodes.add(s, a, r, go)
         run.report(read, go)  # before this step's episode is backed up, as the single run

@@ -170,7 +170,7 @@ def _check_actions(actions: Any, n: int, k: int) -> NDArray[np.int64]:
     if a.shape != (n,) or a.dtype.kind not in "iu":
         raise InvalidAction(f"actions must be {n} integers in 0..{k - 1}, got {actions!r}")
     a = a.astype(np.int64, copy=False)
-    if (a.view(np.uint64) >= k).any():  # negative actions wrap around to huge ones
+    if _max(a.view(np.uint64)) >= k:  # negative actions wrap around to huge ones
         i = int(np.flatnonzero((a < 0) | (a >= k))[0])
         raise InvalidAction(f"actions[{i}] = {a[i]} is not in 0..{k - 1}")
     return a
@@ -436,6 +436,8 @@ class TabularVectorEnv(_BatchedEnv):
         self._reset_row = S * A if starts.size <= K else None
         tables = [tb.cdf, tb.next_state, tb.reward, tb.prob]
         if self._reset_row is not None:
+            # A identical reset rows S·A .. S·A + A - 1, so that a copy whose row base is
+            # S·A resets whatever its action
             pad = K - starts.size
             extra = [
                 np.r_[tb.init_cdf, np.ones(pad)],
@@ -444,11 +446,21 @@ class TabularVectorEnv(_BatchedEnv):
                 np.r_[self.model.initial[starts], np.zeros(pad)],
             ]
             tables = [
-                np.concatenate([t.reshape(S * A, K), e[None]])
+                np.concatenate([t.reshape(S * A, K), np.broadcast_to(e, (A, K))])
                 for t, e in zip(tables, extra, strict=True)
             ]
         self._cdf_rows = tables[0].reshape(-1, K)
         self._next_flat, self._rew_flat, self._prob_flat = (t.ravel() for t in tables[1:])
+        # The one-pass step without a branch on resets: each copy keeps the row base of its
+        # next step (s·A, or S·A when it must reset), gathered per outcome like the state,
+        # and the rows' K-fold offsets and terminal flags are gathered too. When a start
+        # may be terminal, or the starts do not fit in a row, resets take their own branch.
+        self._redirect = self._reset_row is not None and not tb.terminal[starts].any()
+        self._base_flat = self._next_flat * A
+        self._term_flat = tb.terminal[self._next_flat]
+        self._ends = bool(self._term_flat.any())  # some transition terminates
+        self._row_k = np.arange(self._cdf_rows.shape[0], dtype=np.int64) * K
+        self._base = np.zeros(self.num_envs, np.int64)
         # with few successors per row, the columns of the cdf but the last (always 1.0)
         self._cdf_cols = (
             [np.ascontiguousarray(self._cdf_rows[:, j]) for j in range(K - 1)] if K <= 4 else None
@@ -478,6 +490,18 @@ class TabularVectorEnv(_BatchedEnv):
             info["_action_mask"] = self._everyone
         return t.copy(), reward, terminated, truncated, info
 
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[NDArray, dict[str, Any]]:
+        out = super().reset(seed=seed, options=options)
+        if self._redirect:  # every copy's row base, after the copies reset (or not); a
+            # copy still waiting for its autoreset keeps elapsed −1 (see _advance_redirect)
+            self._base = np.where(self.needs_reset, self._reset_row, self.s * self._A)
+        return out
+
     def advance(
         self, a: NDArray[np.int64], *, probs: bool = True
     ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any]:
@@ -487,6 +511,8 @@ class TabularVectorEnv(_BatchedEnv):
         rewards, terminated, truncated and the transitions' probabilities (None unless
         ``probs``). For drivers in this process that make their own valid actions (the
         batched learners of baselines.batched)."""
+        if self._redirect:
+            return self._advance_redirect(a, probs)
         back = self.needs_reset
         resets = _any(back)
         row = self.s * self._A + a
@@ -527,6 +553,45 @@ class TabularVectorEnv(_BatchedEnv):
         else:
             truncated = self.elapsed >= self.max_episode_steps
         self.needs_reset = terminated | truncated
+        self.s = t
+        return t, reward, terminated, truncated, prob
+
+    def _advance_redirect(
+        self, a: NDArray[np.int64], probs: bool
+    ) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any]:
+        """:meth:`advance` when the resets are rows of the tables: the fewest ufunc calls
+        (about 1 µs each at 64 copies; a gather costs a quarter of that). A copy that ends
+        is left with ``elapsed`` −1 and the reset rows as its base, so that its next step
+        resets it and counts 0."""
+        row = self._base + a
+        if self._K == 1:
+            self.streams.skip_one_each()  # one successor per row: the draw decides nothing
+            idx = row
+        else:  # + how many cumulative probabilities are <= u (searchsorted, "right")
+            u = self.streams.take_one_each()
+            idx = self._row_k[row]
+            if self._cdf_cols is not None:  # a few successors: one gather per column
+                for col in self._cdf_cols:
+                    idx = idx + (col[row] <= u)
+            else:
+                idx = idx + (self._cdf_rows.take(row, axis=0) > u[:, None]).argmax(axis=1)
+        t = self._next_flat[idx]
+        reward = self._rew_flat[idx]
+        prob = self._prob_flat[idx] if probs else None
+        terminated = self._term_flat[idx]
+        base = self._base_flat[idx]
+        elapsed = self.elapsed
+        elapsed += 1
+        if self.max_episode_steps is None:
+            truncated = np.zeros(self.num_envs, bool)
+            ended = terminated.copy()
+        else:
+            truncated = elapsed >= self.max_episode_steps
+            ended = terminated | truncated if self._ends else truncated.copy()
+        base[ended] = self._reset_row
+        elapsed[ended] = -1
+        self.needs_reset = ended
+        self._base = base
         self.s = t
         return t, reward, terminated, truncated, prob
 
@@ -605,8 +670,15 @@ class KArmedBanditVectorEnv(_BatchedEnv):
         self.k = single.k
         self.q = np.tile(single.q_star, (self.num_envs, 1))
         self._best = self.q.max(axis=1)
+        # pulls of the current task; always equal to elapsed (both start at 0 on a reset
+        # and count every pull), so the fast step truncates on the smaller of the limits
         self.t = np.zeros(self.num_envs, np.int64)
-        self._all = np.arange(self.num_envs)
+        self._limit = single.steps
+        if self.max_episode_steps is not None:
+            self._limit = min(self._limit, self.max_episode_steps)
+        self._rows = np.arange(self.num_envs) * self.k  # copy i's arms in q.ravel()
+        self._everyone = np.ones(self.num_envs, bool)
+        self._everyone.setflags(write=False)
 
     @property
     def q_star(self) -> NDArray[np.float64]:
@@ -626,18 +698,25 @@ class KArmedBanditVectorEnv(_BatchedEnv):
             or self.needs_reset.any()
         ):
             return super().step(actions)
-        a = _check_actions(actions, self.num_envs, self.k)
-        chosen = self.q[self._all, a]
-        reward = chosen + b.reward_std * self.streams.take_one_each()
+        a = actions
+        if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != (self.num_envs,):
+            a = _check_actions(a, self.num_envs, self.k)
+        elif _max(a.view(np.uint64)) >= self.k:  # negative actions wrap to huge ones
+            _check_actions(a, self.num_envs, self.k)  # raises, naming the copy
+        chosen = self.q.ravel().take(self._rows + a)
+        noise = self.streams.take_one_each()
+        reward = chosen + b.reward_std * noise if b.reward_std != 1.0 else chosen + noise
         self.t += 1
         self.elapsed += 1
-        truncated = self.t >= b.steps
-        if self.max_episode_steps is not None:
-            truncated |= self.elapsed >= self.max_episode_steps
-        self.needs_reset = truncated
-        ones = np.ones(self.num_envs, bool)
-        info = {"optimal": chosen == self._best, "_optimal": ones, "regret": self._best - chosen}
-        info["_regret"] = ones.copy()
+        truncated = self.t >= self._limit
+        self.needs_reset = truncated.copy()
+        every = self._everyone
+        info = {
+            "optimal": chosen == self._best,
+            "_optimal": every,
+            "regret": self._best - chosen,
+            "_regret": every,
+        }
         obs, terminated = np.zeros(self.num_envs, np.int64), np.zeros(self.num_envs, bool)
         return obs, reward, terminated, truncated, info
 

@@ -53,6 +53,34 @@ def test_the_vector_env_equals_sync_vector_env(env_id, mode):
     run_both(ours, sync, 1500)
 
 
+@pytest.mark.parametrize("env_id", VECTOR_IDS)
+def test_partial_resets_between_steps_equal_sync_vector_env(env_id):
+    """NEXT_STEP with some copies reset by ``reset_mask`` every 37 steps, whether they are
+    mid-episode or waiting for their autoreset (the one-pass step keeps each copy's next row
+    and step count between calls; a reset must leave them as SyncVectorEnv would)."""
+    short = {"steps": 30} if "Bandit" in env_id else {}  # (its tasks last 1000 pulls)
+    ours, sync = pair(env_id, 6, AutoresetMode.NEXT_STEP, **short)
+    rng = np.random.default_rng(1)
+    assert data_equivalence(ours.reset(seed=3), sync.reset(seed=3), exact=True)
+    k = ours.single_action_space.n
+    pending = 0
+    for t in range(3000):
+        waiting = ours.unwrapped.needs_reset
+        if t % 37 == 36 or (waiting.any() and rng.random() < 0.3):
+            mask = rng.random(6) < 0.5
+            mask[t % 6] = True
+            mask[np.flatnonzero(waiting)[:1]] = True
+            pending += int((waiting & mask).any())
+            options = {"reset_mask": mask}
+            assert data_equivalence(
+                ours.reset(options=dict(options)), sync.reset(options=dict(options)), exact=True
+            ), f"reset before step {t}"
+        actions = rng.integers(0, k, 6)
+        got, want = ours.step(actions), sync.step(actions)
+        assert data_equivalence(got, want, exact=True), f"step {t}: {got} != {want}"
+    assert pending > 0  # some resets fell on copies waiting for their autoreset
+
+
 @pytest.mark.parametrize(
     ("env_id", "kwargs"),
     [

@@ -50,6 +50,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from baselines.kernels import KERNELS, have_numba, kernel_learn
 from baselines.tabular import (
     TabularResult,
     _learned,
@@ -70,7 +71,7 @@ from rl_envs.checks import check_bool, check_gamma, check_seed, check_size
 from rl_envs.envs.base import check_range
 from rl_envs.vector import TabularVectorEnv
 
-__all__ = ["BATCHED", "BatchedCallback", "batched_learn", "batched_runs"]
+__all__ = ["BATCHED", "ENGINES", "BatchedCallback", "batched_learn", "batched_runs"]
 
 #: Called with (seed's index in ``seeds``, its steps taken, what it knows now) where the
 #: single learner's callback would be called.
@@ -834,6 +835,31 @@ def _bind(algo: str, steps: int, hyperparams: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
+#: How a batch runs: ``"auto"`` (a numba kernel where numba is installed and the learner
+#: has one, else lockstep), ``"numba"`` (a kernel, or an error) or ``"numpy"`` (lockstep).
+ENGINES = ("auto", "numba", "numpy")
+
+
+def _engine(engine: str, algo: str) -> str:
+    """The engine ``engine`` resolves to for ``algo``: ``"numba"`` or ``"numpy"``."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {list(ENGINES)}, got {engine!r}")
+    if engine == "numpy":
+        return "numpy"
+    if engine == "numba":
+        if algo not in KERNELS:
+            raise ValueError(
+                f"engine='numba': {algo} has no kernel; the kernels are {list(KERNELS)} "
+                "(engine='auto' runs the others in lockstep)"
+            )
+        if not have_numba():
+            raise ModuleNotFoundError(
+                "engine='numba' needs numba: pip install 'rlbasics[fast]' (or engine='numpy')"
+            )
+        return "numba"
+    return "numba" if algo in KERNELS and have_numba() else "numpy"
+
+
 def batched_learn(
     env_id: str,
     algo: str,
@@ -844,6 +870,7 @@ def batched_learn(
     callback: BatchedCallback | None = None,
     eval_freq: int | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    engine: str = "auto",
     **hyperparams: Any,
 ) -> list[TabularResult]:
     """``LEARNERS[algo](gym.make(env_id, **env_kwargs), steps=steps,
@@ -858,8 +885,27 @@ def batched_learn(
         callback: called with (index of the seed, steps, :class:`Learned`) where the single
             learner's callback would be called with (steps, :class:`Learned`).
         env_kwargs: what the envs are made with.
+        engine: one of :data:`ENGINES`: the same results either way (tested), the kernels
+            (:mod:`baselines.kernels`) 10–100× faster at 64 seeds.
     """
     kwargs = _bind(algo, steps, hyperparams)
+    if _engine(engine, algo) == "numba":
+        seeds = _check_seeds(seeds)
+        budget = _positive("steps", steps)
+        every = budget if eval_freq is None else _positive("eval_freq", eval_freq)
+        env = gym.make(env_id, **(env_kwargs or {}))
+        S, A = int(env.observation_space.n), int(env.action_space.n)
+        env.close()
+        check_size(  # the results hold a Q and a visits table per seed
+            f"{len(seeds):,} seeds on {env_id}",
+            2 * 8 * len(seeds) * S * A,
+            MAX_BATCH_BYTES,
+            way_past="run fewer seeds at once",
+        )
+        return kernel_learn(
+            env_id, algo, seeds, steps=budget, gamma=gamma, callback=callback,
+            eval_freq=every, env_kwargs=env_kwargs, **kwargs,
+        )  # fmt: skip
     run = _Lockstep(env_id, seeds, steps, gamma, callback, eval_freq, env_kwargs)
     try:
         if algo in ("sarsa",):
@@ -888,6 +934,7 @@ def batched_runs(
     gamma: float | None = None,
     env_kwargs: dict[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    engine: str = "auto",
 ) -> list[Any]:
     """``[compare(env_id, algo=algo, seed=s, timesteps=..., ...) for s in seeds]`` in one
     pass: one :class:`~baselines.comparison.Comparison` per seed, equal to compare's (its
@@ -938,6 +985,7 @@ def batched_runs(
         callback=evaluate,
         eval_freq=plan.eval_freq,
         env_kwargs=plan.env_kwargs,
+        engine=engine,
         **entry,
     )
     share = (time.perf_counter() - start) / len(seeds)

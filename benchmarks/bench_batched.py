@@ -10,7 +10,10 @@ loop's time is measured on ``--loop-seeds`` of the seeds and scaled to N (every 
 costs the same up to noise: the same budget on the same env; ``--loop-seeds N`` times them
 all). Both return the same numbers for the same seeds (tests/test_batched.py checks
 every seed's result bit for bit), so the ratio is time against time for the same work.
-``--no-judge`` times the learners alone (no callback), loop against batch.
+``--no-judge`` times the learners alone (no callback), loop against batch. ``--engine``:
+the batch's engine (``auto``: the numba kernels of baselines/kernels.py where a learner has
+one and numba is installed, else the numpy lockstep; ``numpy``: the lockstep always). A
+kernel is compiled (or loaded from numba's cache) once, before the timing.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from baselines import compare
-from baselines.batched import batched_learn, batched_runs
+from baselines.batched import ENGINES, batched_learn, batched_runs
 from baselines.tabular import LEARNERS
 
 
@@ -37,12 +40,14 @@ def loop_seconds(env_id: str, algo: str, seeds: list[int], steps: int, judge: bo
     return (time.perf_counter() - start) / len(seeds)
 
 
-def batch_seconds(env_id: str, algo: str, seeds: list[int], steps: int, judge: bool) -> float:
+def batch_seconds(
+    env_id: str, algo: str, seeds: list[int], steps: int, judge: bool, engine: str
+) -> float:
     start = time.perf_counter()
     if judge:
-        batched_runs(env_id, algo, seeds, timesteps=steps)
+        batched_runs(env_id, algo, seeds, timesteps=steps, engine=engine)
     else:
-        batched_learn(env_id, algo, seeds, steps=steps)
+        batched_learn(env_id, algo, seeds, steps=steps, engine=engine)
     return time.perf_counter() - start
 
 
@@ -58,10 +63,16 @@ def main() -> None:
     )
     parser.add_argument("--algos", nargs="+", default=["q-learning", "sarsa"])
     parser.add_argument("--no-judge", action="store_true", help="time the learners alone")
+    parser.add_argument("--engine", choices=ENGINES, default="auto")
     args = parser.parse_args()
     judge = not args.no_judge
     what = "judged exactly every 1/50 of the budget" if judge else "learners alone"
-    print(f"{args.steps} steps per seed, {what}; loop timed on {args.loop_seeds} seeds\n")
+    print(
+        f"{args.steps} steps per seed, {what}; loop timed on {args.loop_seeds} seeds; "
+        f"batch engine {args.engine}\n"
+    )
+    for algo in args.algos:  # compile (or load) the kernels outside the timing
+        batched_learn(args.envs[0], algo, [0], steps=10, engine=args.engine)
     print("| env | learner | seeds | loop s/seed | batch s | batch env-steps/s | ratio |")
     print("|---|---|---|---|---|---|---|")
     for env_id in args.envs:
@@ -69,7 +80,7 @@ def main() -> None:
             for n in args.seeds:
                 seeds = list(range(n))
                 per_seed = loop_seconds(env_id, algo, seeds[: args.loop_seeds], args.steps, judge)
-                batch = batch_seconds(env_id, algo, seeds, args.steps, judge)
+                batch = batch_seconds(env_id, algo, seeds, args.steps, judge, args.engine)
                 print(
                     f"| {env_id.split('/')[1]} | {algo} | {n} | {per_seed:.2f} | {batch:.2f} | "
                     f"{n * args.steps / batch:,.0f} | {n * per_seed / batch:.1f}x |",

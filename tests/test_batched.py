@@ -9,11 +9,19 @@ import pytest
 import rl_envs
 from baselines import compare
 from baselines.batched import BATCHED, _Draws, batched_learn, batched_runs
+from baselines.kernels import KERNELS, have_numba
 from baselines.tabular import LEARNERS
 from rl_envs.envs import TabularEnv
 
 TABULAR = [i for i in rl_envs.ENV_IDS if isinstance(gym.make(i).unwrapped, TabularEnv)]
 MULT = 0x2360ED051FC65DA44385DF649FCCF645  # PCG64's 128-bit multiplier
+#: (algo, engine): every learner in lockstep, and the ones with a kernel compiled too
+ENGINE_CASES = [(a, "numpy") for a in BATCHED] + [(a, "numba") for a in KERNELS]
+needs_numba = pytest.mark.skipif(not have_numba(), reason="numba is not installed")
+
+
+def _engines(cases):
+    return [pytest.param(a, e, marks=needs_numba) if e == "numba" else (a, e) for a, e in cases]
 
 
 def _single(env_id, algo, seed, steps, eval_freq, env_kwargs=None, **kwargs):
@@ -34,7 +42,9 @@ def _single(env_id, algo, seed, steps, eval_freq, env_kwargs=None, **kwargs):
     return result, snaps
 
 
-def _assert_equal_runs(env_id, algo, seeds, steps, eval_freq, env_kwargs=None, **kwargs):
+def _assert_equal_runs(
+    env_id, algo, seeds, steps, eval_freq, env_kwargs=None, engine="auto", **kwargs
+):
     snaps = {i: [] for i in range(len(seeds))}
 
     def callback(i, t, learned):
@@ -49,6 +59,7 @@ def _assert_equal_runs(env_id, algo, seeds, steps, eval_freq, env_kwargs=None, *
         callback=callback,
         eval_freq=eval_freq,
         env_kwargs=env_kwargs,
+        engine=engine,
         **kwargs,
     )
     assert len(batch) == len(seeds)
@@ -69,11 +80,11 @@ def _assert_equal_runs(env_id, algo, seeds, steps, eval_freq, env_kwargs=None, *
 
 @pytest.mark.slow
 @pytest.mark.parametrize("env_id", TABULAR)
-@pytest.mark.parametrize("algo", list(BATCHED))
-def test_every_seed_equals_its_single_run_on_every_env(env_id, algo):
+@pytest.mark.parametrize(("algo", "engine"), _engines(ENGINE_CASES))
+def test_every_seed_equals_its_single_run_on_every_env(env_id, algo, engine):
     # 1000 steps: many episodes ending at different times per seed, every seed's
     # exploration and ties; snapshots every 200 steps, as compare's callback takes them
-    batch = _assert_equal_runs(env_id, algo, [0, 7], 1000, 200)
+    batch = _assert_equal_runs(env_id, algo, [0, 7], 1000, 200, engine=engine)
     # the seeds differ (they are not one run copied)
     tables = [r.Q if r.Q is not None else r.V for r in batch]
     assert not np.array_equal(tables[0], tables[1])
@@ -91,17 +102,47 @@ def test_every_seed_equals_its_single_run_on_every_env(env_id, algo):
         ("RLBasics/GridWorld-v0", "mc", {"alpha": 0.1, "tail_tol": 0.05}),
         ("RLBasics/GridWorld-v0", "mc-every-visit", {"policy": np.full(25, 2)}),
         ("RLBasics/ThreeStateMDP-v0", "mc-control", {"first_visit": False, "epsilon": 0.3}),
+        ("RLBasics/GridWorld-v0", "mc-control", {"tail_tol": 0.05, "epsilon": 0.5}),
+        ("RLBasics/TicTacToe-v0", "mc-es", {"first_visit": False}),
         ("RLBasics/CliffRoom-v0", "td0", {"gamma": 0.5}),
     ],
 )  # fmt: skip
 def test_hyperparameters_reach_the_batch_as_the_single_learner_takes_them(env_id, algo, kwargs):
-    _assert_equal_runs(env_id, algo, [3, 4], 2000, 300, **kwargs)
+    _assert_equal_runs(env_id, algo, [3, 4], 2000, 300, engine="numpy", **kwargs)
+    if algo in KERNELS and have_numba():
+        _assert_equal_runs(env_id, algo, [3, 4], 2000, 300, engine="numba", **kwargs)
 
 
-def test_env_kwargs_and_a_budget_that_is_not_a_multiple_of_eval_freq():
+@pytest.mark.parametrize("engine", ["numpy", pytest.param("numba", marks=needs_numba)])
+def test_env_kwargs_and_a_budget_that_is_not_a_multiple_of_eval_freq(engine):
     kwargs = {"desc": ["S..+", ".#.-", "...."]}
-    _assert_equal_runs("RLBasics/RobotRoom-v0", "q-learning", [0, 5], 1234, 500, env_kwargs=kwargs)
-    _assert_equal_runs("RLBasics/RobotRoom-v0", "mc-es", [2], 777, 100, env_kwargs=kwargs)
+    _assert_equal_runs(
+        "RLBasics/RobotRoom-v0", "q-learning", [0, 5], 1234, 500, env_kwargs=kwargs, engine=engine
+    )
+    _assert_equal_runs(
+        "RLBasics/RobotRoom-v0", "mc-es", [2], 777, 100, env_kwargs=kwargs, engine=engine
+    )
+    # a time limit of the caller's, and a γ given to the learner
+    _assert_equal_runs(
+        "RLBasics/CliffRoom-v0", "sarsa", [1], 900, 450, engine=engine, gamma=0.9,
+        env_kwargs={"max_episode_steps": 7},
+    )  # fmt: skip
+
+
+@needs_numba
+def test_the_kernels_run_many_seeds_far_faster_than_the_lockstep():
+    """The point of the kernels, measured loosely in one process (the benchmark measures
+    it properly): 64 seeds of Q-learning on RobotRoom, 20,000 steps each."""
+    import time
+
+    def seconds(engine):
+        start = time.perf_counter()
+        batched_learn("RLBasics/RobotRoom-v0", "q-learning", range(64), steps=20_000, engine=engine)
+        return time.perf_counter() - start
+
+    seconds("numba")  # compiled (or loaded from numba's cache) outside the timing
+    fast, slow = min(seconds("numba") for _ in range(2)), seconds("numpy")
+    assert fast * 5 < slow, (fast, slow)  # measured: 0.1 s against 2.7 s
 
 
 def test_the_generic_choice_for_many_actions_equals_the_coded_one(monkeypatch):
@@ -112,10 +153,30 @@ def test_the_generic_choice_for_many_actions_equals_the_coded_one(monkeypatch):
     _assert_equal_runs("RLBasics/CliffRoom-v0", "sarsa", [2], 600, 200)
 
 
-def test_one_seed_and_repeated_seeds():
-    a, b = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4, 4], steps=500)
-    (c,) = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4], steps=500)
+@pytest.mark.parametrize("engine", ["numpy", pytest.param("numba", marks=needs_numba)])
+def test_one_seed_and_repeated_seeds(engine):
+    a, b = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4, 4], steps=500, engine=engine)
+    (c,) = batched_learn("RLBasics/GridWorld-v0", "sarsa", [4], steps=500, engine=engine)
     assert np.array_equal(a.Q, b.Q) and np.array_equal(a.Q, c.Q)
+
+
+def test_the_engine_is_chosen_and_refused_by_name(monkeypatch):
+    import baselines.batched as batched
+
+    args = ("RLBasics/GridWorld-v0", "q-learning", [0])
+    with pytest.raises(ValueError, match=r"engine must be one of \['auto', 'numba', 'numpy'\]"):
+        batched_learn(*args, steps=10, engine="cuda")
+    with pytest.raises(ValueError, match=r"engine='numba': td0 has no kernel; the kernels are"):
+        batched_learn("RLBasics/GridWorld-v0", "td0", [0], steps=10, engine="numba")
+    assert batched._engine("auto", "td0") == "numpy"
+    assert batched._engine("auto", "q-learning") == ("numba" if have_numba() else "numpy")
+    monkeypatch.setattr(batched, "have_numba", lambda: False)  # as on a machine without it
+    assert batched._engine("auto", "q-learning") == "numpy"
+    with pytest.raises(ModuleNotFoundError, match=r"needs numba: pip install 'rlbasics\[fast\]'"):
+        batched_learn(*args, steps=10, engine="numba")
+    (got,) = batched_learn(*args, steps=300)  # auto: the lockstep, the same run
+    (want,) = batched_learn(*args, steps=300, engine="numpy")
+    assert np.array_equal(got.Q, want.Q)
 
 
 # ---------------------------------------------------------------- the random numbers
@@ -166,9 +227,10 @@ def test_lemire_rejection_is_numpy_s():
 
 
 # ---------------------------------------------------------------- the comparisons
-def test_batched_runs_equal_compare_but_the_wall_time():
+@pytest.mark.parametrize("engine", ["numpy", pytest.param("numba", marks=needs_numba)])
+def test_batched_runs_equal_compare_but_the_wall_time(engine):
     seeds = [0, 3]
-    got = batched_runs("RLBasics/CliffRoom-v0", "q-learning", seeds, timesteps=3000)
+    got = batched_runs("RLBasics/CliffRoom-v0", "q-learning", seeds, timesteps=3000, engine=engine)
     for seed, c in zip(seeds, got, strict=True):
         want = compare("RLBasics/CliffRoom-v0", algo="q-learning", seed=seed, timesteps=3000)
         a, b = want.to_dict(), c.to_dict()
@@ -205,15 +267,16 @@ def test_bad_arguments_are_named(args, kwargs, error, match):
         batched_learn(*args, steps=100, **kwargs)
 
 
-def test_a_batch_too_big_for_memory_is_refused_before_it_is_built():
+@pytest.mark.parametrize("engine", ["numpy", pytest.param("numba", marks=needs_numba)])
+def test_a_batch_too_big_for_memory_is_refused_before_it_is_built(engine):
     import tracemalloc
 
     from baselines.batched import MAX_SEEDS
 
     tracemalloc.start()
-    with pytest.raises(ValueError, match=r"90,000 seeds in lockstep on RLBasics/TicTacToe-v0 "
+    with pytest.raises(ValueError, match=r"90,000 seeds (in lockstep )?on RLBasics/TicTacToe-v0 "
                        r"would need about [\d.]+ GiB .* run fewer seeds at once"):  # fmt: skip
-        batched_learn("RLBasics/TicTacToe-v0", "q-learning", range(90_000), steps=10)
+        batched_learn("RLBasics/TicTacToe-v0", "q-learning", range(90_000), steps=10, engine=engine)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 2**28  # refused from the estimate: not a table of the 82 GiB was built

@@ -254,7 +254,7 @@ def test_make_without_import_through_module_prefix():
 def test_import_does_not_pull_in_heavy_packages():
     code = (
         "import sys, rl_envs; heavy = [m for m in ('torch', 'stable_baselines3', "
-        "'matplotlib', 'pygame') if m in sys.modules]; print(heavy)"
+        "'matplotlib', 'pygame', 'numba') if m in sys.modules]; print(heavy)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

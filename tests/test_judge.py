@@ -293,3 +293,36 @@ def test_a_result_built_by_hand_without_its_kind_summarises_as_its_metrics_say()
     text = Comparison(metrics=lq, **fields).summary()
     assert "normalised score      0.9000   (J*/J, exact)" in text
     assert text == Comparison(metrics=lq, kind="lq", **fields).summary()
+
+
+def test_a_judgement_read_from_the_cache_equals_a_fresh_one_and_is_a_copy():
+    """The truth caches the greedy policy's judgement by its greedy sets: a second judge of
+    the same sets (other values, the same maxima) gives what a fresh truth gives, and what
+    a caller does to a judgement does not reach the cache."""
+    truth = _truth("RLBasics/RobotRoom-v0")
+    q = truth.solution.Q.copy()
+    first = truth.judge(Learned(Q=q))
+    first.arrays["V_greedy"][:] = -99.0  # a caller scribbling on what it was given
+    first.metrics["wrong_states"].append(-1)
+    top = q.max(axis=1, keepdims=True)
+    shifted = np.where(q == top, q + 1e-3, q)  # the same sets at the maximum
+    again = truth.judge(Learned(Q=shifted))
+    fresh = _truth("RLBasics/RobotRoom-v0").judge(Learned(Q=shifted))
+    assert again.metrics == fresh.metrics
+    assert all(np.array_equal(again.arrays[k], fresh.arrays[k]) for k in fresh.arrays)
+    assert len(truth._greedy_cache) == 1
+
+
+def test_the_judgement_cache_keeps_the_most_recent_within_its_bytes():
+    from baselines.truth.tabular import _BoundedCache
+
+    cache = _BoundedCache(limit=100)
+    for k in range(5):
+        cache.put(bytes([k]), k, 30)  # 150 bytes offered: the two oldest are dropped
+    assert [cache.get(bytes([k])) for k in range(5)] == [None, None, 2, 3, 4]
+    assert cache.nbytes == 90 and len(cache) == 3
+    cache.get(bytes([2]))  # now the most recently used
+    cache.put(b"x", "x", 20)  # 110 bytes: the oldest, 3, goes
+    assert cache.get(bytes([3])) is None and cache.get(bytes([2])) == 2
+    cache.put(b"big", "big", 101)  # bigger than the bound: not kept, nothing dropped
+    assert cache.get(b"big") is None and cache.nbytes == 80

@@ -51,6 +51,8 @@ LAYERS: dict[str, int] = {
     "baselines.sb3": 14,
     "baselines.reinforce": 14,
     "baselines.vec": 14,
+    "baselines.kernels_jit": 14,  # numba, imported only by kernels, when a kernel runs
+    "baselines.kernels": 15,
     "baselines.comparison": 15,
     "baselines.plan": 15,
     "baselines.training": 16,

@@ -303,7 +303,7 @@ def test_importing_the_packages_loads_no_torch():
         "from baselines import compare\n"
         "from baselines.plan import plan_run\n"
         "plan_run('RLBasics/RecyclingRobot-v0', algo='q-learning')\n"
-        "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))"
+        "print(sorted(m for m in ('torch', 'stable_baselines3', 'numba') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"

@@ -212,7 +212,7 @@ class Store:
         A failed write (a full disk) leaves no file and raises OSError saying what to do."""
         self.results.mkdir(parents=True, exist_ok=True)
         path = self.results / f"{row['run_id']}.json"
-        text = json.dumps(row, indent=1, allow_nan=True) + "\n"
+        text = json.dumps(row, allow_nan=True) + "\n"  # one line: the C encoder (10x indent=1)
         try:
             _write_durably(path, text)
         except OSError as exc:

@@ -46,6 +46,36 @@ from rl_envs.text import format_grid, policy_symbols, symbol_grid
 GREEDY_CACHE_BYTES = 4 * 2**20
 
 
+class _BoundedCache:
+    """Least recently used entries first, with their sizes: the oldest are dropped while
+    the total is over ``limit`` bytes (an entry bigger than that is not kept)."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.entries: OrderedDict[bytes, tuple[Any, int]] = OrderedDict()
+        self.nbytes = 0
+
+    def get(self, key: bytes) -> Any:
+        """The value kept under ``key`` (now the most recently used), or None."""
+        hit = self.entries.get(key)
+        if hit is None:
+            return None
+        self.entries.move_to_end(key)
+        return hit[0]
+
+    def put(self, key: bytes, value: Any, size: int) -> None:
+        if size > self.limit or key in self.entries:
+            return
+        self.entries[key] = value, size
+        self.nbytes += size
+        while self.nbytes > self.limit:
+            _, (_, dropped) = self.entries.popitem(last=False)
+            self.nbytes -= dropped
+
+    def __len__(self) -> int:
+        return len(self.entries)
+
+
 @dataclass(frozen=True)
 class TabularTruth:
     """The exact solution of a tabular env, and exact judging of learned estimates.
@@ -82,8 +112,11 @@ class TabularTruth:
     #: The greedy policy's judgement by its greedy sets (:meth:`_judge_greedy` is a function
     #: of the sets alone): converged runs, and a batch's seeds, repeat the same sets at every
     #: evaluation. Least recently used first, at most :data:`GREEDY_CACHE_BYTES`; not pickled.
-    _greedy_cache: OrderedDict = field(
-        default_factory=OrderedDict, init=False, repr=False, compare=False
+    _greedy_cache: _BoundedCache = field(
+        default_factory=lambda: _BoundedCache(GREEDY_CACHE_BYTES),
+        init=False,
+        repr=False,
+        compare=False,
     )
 
     @classmethod
@@ -124,7 +157,7 @@ class TabularTruth:
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
-        state["_greedy_cache"] = OrderedDict()  # a cache: rebuilt where it is used
+        state["_greedy_cache"] = _BoundedCache(GREEDY_CACHE_BYTES)  # rebuilt where used
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -194,18 +227,12 @@ class TabularTruth:
         if not mask.all():
             key += greedy_actions(scores).tobytes()
         cache = self._greedy_cache
-        if key in cache:
-            cache.move_to_end(key)
-            metrics, arrays = cache[key]
+        hit = cache.get(key)
+        if hit is not None:
+            metrics, arrays = hit
         else:
             metrics, arrays = self._judge_greedy_sets(chosen, scores)
-            size = sum(a.nbytes for a in arrays.values())
-            if size <= GREEDY_CACHE_BYTES:
-                cache[key] = metrics, arrays
-                while sum(a.nbytes for _, b in cache.values() for a in b.values()) > (
-                    GREEDY_CACHE_BYTES
-                ):
-                    cache.popitem(last=False)
+            cache.put(key, (metrics, arrays), sum(a.nbytes for a in arrays.values()))
         metrics = {k: list(v) if isinstance(v, list) else v for k, v in metrics.items()}
         return metrics, {k: v.copy() for k, v in arrays.items()}
 

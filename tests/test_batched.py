@@ -240,7 +240,12 @@ def test_batched_runs_equal_compare_but_the_wall_time(engine):
 
 
 def test_batched_runs_judge_masked_and_prediction_envs_as_compare():
-    for env_id, algo in [("RLBasics/TicTacToe-v0", "q-learning"), ("RLBasics/GridWorld-v0", "td0")]:
+    cases = [
+        ("RLBasics/TicTacToe-v0", "q-learning"),
+        ("RLBasics/GridWorld-v0", "td0"),
+        ("RLBasics/RobotRoom-v0", "mc-control"),
+    ]
+    for env_id, algo in cases:
         (c,) = batched_runs(env_id, algo, [1], timesteps=1000, eval_freq=250)
         want = compare(env_id, algo=algo, seed=1, timesteps=1000, eval_freq=250)
         a, b = want.to_dict(), c.to_dict()

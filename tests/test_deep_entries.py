@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DEEP = ROOT / "sweeps" / "deep.toml"
 ROBOT = "RLBasics/RecyclingRobot-v0"
 THREE = "RLBasics/ThreeStateMDP-v0"
+ROOM = "RLBasics/RobotRoom-v0"
 #: env x algo x the discount the truth uses (None: the env's own) that issue 20 adds
 ADDED = [(env, algo, gamma) for env, gammas in ((ROBOT, (None,)), (THREE, (None, 0.95)))
          for algo in ("dqn", "ppo") for gamma in gammas]  # fmt: skip
@@ -75,7 +76,8 @@ def test_the_defaults_variants_are_sb3s_defaults(sweep):
         entry = dict(run.plan["entry"])
         shipped = load_hyperparams(run.algo, run.env_id)
         assert entry["n_timesteps"] == shipped["n_timesteps"]  # the shipped budget
-        assert entry["gamma"] == run.env_kwargs.get("gamma", 0.9)
+        own = 1.0 if run.env_id == ROOM else 0.9  # the envs' textbook discounts
+        assert entry["gamma"] == run.env_kwargs.get("gamma", own)
         assert entry.get("policy", "MlpPolicy") == "MlpPolicy"
         assert entry.get("n_envs", 1) == 1 and not entry.get("env_wrapper")
         assert entry.get("policy_kwargs", "dict()") == "dict()"
@@ -114,3 +116,44 @@ def test_the_shipped_ppo_entry_learns_the_mdp_with_every_action_sampled():
     assert not r.curve[0]["optimal"] and r.metrics["reached_optimum"], r.metrics
     probs = r.judgement.arrays["probs"]
     assert probs[1, 0] + probs[1, 1] > probs[1, 2]  # s1: stays put (a1 stays too, unmasked)
+
+
+# ------------------------------------------------------------------ RobotRoom (issue 20)
+
+
+@pytest.mark.parametrize(("algo", "budget"), [("dqn", 60_000), ("ppo", 500_000)])
+def test_the_robot_room_entries_start_anywhere_and_keep_the_rooms_units(algo, budget):
+    from baselines.sb3 import _wrappers, reward_scale
+    from baselines.wrappers import ExploringStarts, ScaleReward
+
+    entry = load_hyperparams(algo, ROOM)
+    assert entry["n_timesteps"] == budget and entry["gamma"] == 1.0
+    classes = [cls for cls, _ in _wrappers(entry["env_wrapper"])]
+    assert classes[0] is ExploringStarts  # first, so the starts are the room's states
+    assert classes[1:] == ([ScaleReward] if algo == "dqn" else [])
+    assert reward_scale(entry) == (0.25 if algo == "dqn" else 1.0)  # the starts scale nothing
+
+
+def test_the_deep_sweep_runs_the_robot_room_entries_and_sb3s_defaults(sweep):
+    runs = Counter((r.env_id, r.algo, _shipped(r)) for r in sweep.runs if r.env_id == ROOM)
+    assert runs == {(ROOM, "dqn", True): 5, (ROOM, "ppo", True): 5,
+                    (ROOM, "dqn", False): 5, (ROOM, "ppo", False): 5}  # fmt: skip
+
+
+def test_the_robot_room_agents_envs_start_in_every_non_terminal_state():
+    """The shipped entries reach SB3's env copies: the agent's vector env, reset over and
+    over, starts in every non-terminal state of the room and never in an exit (the room
+    itself always starts in one state)."""
+    import numpy as np
+
+    from baselines.sb3 import make_agent
+
+    for algo in ("dqn", "ppo"):
+        agent = make_agent(algo, ROOM, gamma=1.0, seed=0, hyperparams=load_hyperparams(algo, ROOM))
+        venv = agent.get_env()
+        model = venv.envs[0].unwrapped.model
+        seen = set()
+        for _ in range(60 if algo == "ppo" else 400):  # PPO: 32 copies a reset
+            seen |= {int(s) for s in np.ravel(venv.reset())}
+        assert seen == set(np.flatnonzero(~model.terminal).tolist()), (algo, seen)
+        venv.close()

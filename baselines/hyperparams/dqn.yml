@@ -50,22 +50,32 @@ RLBasics/RecyclingRobot-v0:
 # 1 and the fixed point it settles at ranks state 9's actions wrongly (the smallest gap
 # there is 0.019). Rewards scaled by 0.25 keep the errors in the quadratic part: the
 # optimal policy is the same, and compare divides Q by 0.25 to judge it in the room's units.
-# Behaviour is uniformly random throughout (off-policy Q-learning from random data).
+# Behaviour is uniformly random throughout (off-policy Q-learning from random data), from
+# exploring starts (every episode begins in a uniformly random non-terminal state: the
+# data covers states 8-10 evenly), with a small step size and frequent target copies.
+# Issue 20 (seeds 0-4, the helper's wrapper): optimal from 46.8k, 48k, 32.4k, 44.4k, 33.6k
+# of 60k. The entry before (lin_0.005, target every 1000, no exploring starts, 200k): from
+# 180k-196k. Did not help (seeds 0-1): lin_0.005/0.002/0.001 at 100k (from 74k-100k: the
+# step size is the noise floor); without exploring starts at 60k, lin_0.001 with targets
+# every 250 or 500 and lin_0.0005 every 250 (1 of 2 each: state 9); SGD lin_1.0/2.0 (2 of 2,
+# only from 50.4k-57.6k); exploring starts with lin_0.005 at 100k (no change). SB3's
+# defaults at 60k: 0 of 5 (states 8 and 9).
 RLBasics/RobotRoom-v0:
-  n_timesteps: !!float 200000
+  n_timesteps: !!float 60000
   policy: 'MlpPolicy'
   gamma: 1.0
   env_wrapper:
+    - baselines.wrappers.ExploringStarts
     - baselines.wrappers.ScaleReward:
         scale: 0.25
   policy_kwargs: "dict(net_arch=[])"
-  learning_rate: lin_0.005
-  buffer_size: 200000
+  learning_rate: lin_0.001
+  buffer_size: 60000
   learning_starts: 1000
   batch_size: 1024
   train_freq: 4
   gradient_steps: 1
-  target_update_interval: 1000
+  target_update_interval: 250
   exploration_initial_eps: 1.0
   exploration_final_eps: 1.0
 

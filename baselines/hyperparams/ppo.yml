@@ -44,20 +44,31 @@ RLBasics/RecyclingRobot-v0:
   clip_range: 0.2
 
 # The hardest: the smallest gap between best and second-best Q* is 0.018 (states 5, 9,
-# 10), and state 9 is rarely visited once the policy is good. Long rollouts, Monte Carlo
-# advantages (gae_lambda 1) and a learning rate annealed to 0 get every state right.
+# 10), and state 9 is rarely visited once the policy is good. Worse, under the policies on
+# the way "Up" is the better action in 9 (exact Q^π: −0.42 at the start, −0.08 at 30k), so
+# π(Up|9) is 0.94 by the time the sign turns (+0.017 at the optimum). Exploring starts keep
+# the critic accurate in states 8-10 (value error 0.05 against 0.34 at 200k), the entropy
+# bonus keeps state 9 from collapsing, one-step-ish advantages (gae_lambda 0.8) cut the noise.
+# Issue 20 (seeds 0-4, the helper's wrapper): optimal from 120k, 240k, 300k, 120k, 190k of
+# 500k. The entry before (1M, 16 x 256, 20 epochs, gae_lambda 1, no bonus, no exploring
+# starts): 1 of 5 in the deep sweep; with exploring starts: from 180k/200k (seeds 0, 1). At
+# 200k every setting tried failed seed 1 in state 9 (gae_lambda 0-1, ent_coef 0-0.03,
+# lin_0.005, clip 0.1/0.05, 64 envs, SGD lin_0.2-1.0); at 300k seed 1 still fails.
+# SB3's defaults at 500k: seed 0 not optimal (state 9).
 RLBasics/RobotRoom-v0:
-  n_timesteps: !!float 1000000
+  n_timesteps: !!float 500000
   policy: 'MlpPolicy'
   gamma: 1.0
-  n_envs: 16
+  n_envs: 32
+  env_wrapper:
+    - baselines.wrappers.ExploringStarts
   policy_kwargs: "dict(net_arch=[])"
   learning_rate: lin_0.02
-  n_steps: 256
+  n_steps: 128
   batch_size: 1024
-  n_epochs: 20
-  gae_lambda: 1.0
-  ent_coef: 0.0
+  n_epochs: 10
+  gae_lambda: 0.8
+  ent_coef: 0.02
   clip_range: 0.2
 
 # The 10-armed bandit: one fresh agent per task, 1000 pulls each (the testbed's), γ = 0. A

@@ -9,6 +9,7 @@ import inspect
 from collections import Counter
 from pathlib import Path
 
+import gymnasium as gym
 import pytest
 
 from baselines import compare
@@ -76,7 +77,7 @@ def test_the_defaults_variants_are_sb3s_defaults(sweep):
         entry = dict(run.plan["entry"])
         shipped = load_hyperparams(run.algo, run.env_id)
         assert entry["n_timesteps"] == shipped["n_timesteps"]  # the shipped budget
-        own = 1.0 if run.env_id == ROOM else 0.9  # the envs' textbook discounts
+        own = gym.make(run.env_id).unwrapped.gamma  # the env's textbook discount
         assert entry["gamma"] == run.env_kwargs.get("gamma", own)
         assert entry.get("policy", "MlpPolicy") == "MlpPolicy"
         assert entry.get("n_envs", 1) == 1 and not entry.get("env_wrapper")
@@ -157,3 +158,15 @@ def test_the_robot_room_agents_envs_start_in_every_non_terminal_state():
             seen |= {int(s) for s in np.ravel(venv.reset())}
         assert seen == set(np.flatnonzero(~model.terminal).tolist()), (algo, seen)
         venv.close()
+
+
+# ------------------------------------------------------------------ TicTacToe (issue 20)
+TTT = "RLBasics/TicTacToe-v0"
+
+
+def test_the_deep_sweep_runs_tic_tac_toe_with_dqn_and_maskable_ppo_and_sb3s_dqn(sweep):
+    runs = Counter((r.algo, _shipped(r)) for r in sweep.runs if r.env_id == TTT)
+    assert runs == {("dqn", True): 5, ("maskable-ppo", True): 5, ("dqn", False): 5}
+    entry = load_hyperparams("dqn", TTT)
+    assert entry["n_timesteps"] == 400_000 and entry["buffer_size"] >= entry["n_timesteps"]
+    assert plan_run(TTT, algo="dqn").entry == {**entry, "gamma": 1.0}

@@ -136,3 +136,31 @@ RLBasics/ThreeStateMDP-v0:
   target_update_interval: 400
   exploration_fraction: 0.5
   exploration_final_eps: 0.2
+
+# Tic-tac-toe against the random opponent, γ = 1: a table of Q (net_arch=[]) learned by
+# Adam, ε-greedy from 1 to 0.05 over the first half; the step size annealed from 0.005, a
+# gradient step every 16 env steps on 512 samples, the target copied every 2000. The root
+# choice is the hard part: a corner is worth 191/192 = 0.99479, the centre 95/96 (a gap of
+# 0.0052), and the root's values are estimated from the opponent's replies after each
+# opening, so they need many games there. Issue 20 (seeds 0-4): at 400k steps 4 of 5 hold
+# the exact optimum (greedy P(win) 191/192, an optimal move in every position its own play
+# reaches) from 376k, 376k, 360k, 384k; seed 1 ends at 381/384 (a corner, one reply wrong).
+# At 200k: 3 of 5 (seeds 1, 2, 4 from 164k, 196k, 192k; seeds 0 and 3 open in the centre,
+# 95/96). Not better at 200k: batch 512 every 4 steps with lin_0.01 (seed 0 only, 14 min),
+# batch 128 with lin_0.005 (1 of 2), the same with final ε 0.1 (seed 1 fails), exploring
+# starts half the time (seeds 0 and 3: 95/96 and 381/384). SB3's defaults (seed 0, 200k):
+# 0.966.
+RLBasics/TicTacToe-v0:
+  n_timesteps: !!float 400000
+  policy: 'MlpPolicy'
+  gamma: 1.0
+  policy_kwargs: "dict(net_arch=[])"
+  learning_rate: lin_0.005
+  buffer_size: 400000
+  learning_starts: 1000
+  batch_size: 512
+  train_freq: 16
+  gradient_steps: 1
+  target_update_interval: 2000
+  exploration_fraction: 0.5
+  exploration_final_eps: 0.05

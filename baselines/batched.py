@@ -55,6 +55,7 @@ from baselines.tabular import (
     TabularResult,
     _learned,
     _mc_backup,
+    _mc_control_settings,
     _policy,
     _positive,
     _Schedule,
@@ -745,10 +746,9 @@ def _mc_control(
     first_visit: bool,
     tail_tol: float,
 ) -> list[TabularResult]:
-    exploring_starts = check_bool("exploring_starts", exploring_starts)
-    first_visit = check_bool("first_visit", first_visit)
-    tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
-    epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
+    exploring_starts, epsilon, first_visit, tail_tol = _mc_control_settings(
+        exploring_starts, epsilon, first_visit, tail_tol
+    )
     QT, CT = np.zeros((run.A, run.NS)), np.zeros((run.A, run.NS))  # Q and its counts
     episodes = _Episodes(run.n, _episode_cap(run))
     rowS = run.rowS

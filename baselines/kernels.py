@@ -31,8 +31,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.tabular import TabularResult, _learned, _Schedule
-from rl_envs.checks import check_bool, check_gamma
+from baselines.tabular import TabularResult, _learned, _mc_control_settings, _Schedule
+from rl_envs.checks import check_gamma
 from rl_envs.envs.base import TabularEnv, check_range
 
 __all__ = ["KERNELS", "have_numba", "kernel_learn"]
@@ -159,10 +159,9 @@ def _mc_learn(
     tail_tol: float,
 ) -> list[TabularResult]:
     """Monte Carlo control (``mc_control``) and Monte Carlo ES, as kernels."""
-    exploring_starts = check_bool("exploring_starts", exploring_starts)
-    first_visit = check_bool("first_visit", first_visit)
-    tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
-    epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
+    exploring_starts, epsilon, first_visit, tail_tol = _mc_control_settings(
+        exploring_starts, epsilon, first_visit, tail_tol
+    )
     base, max_steps, env_gamma = _tables(env_id, env_kwargs)
     g = check_gamma(env_gamma if gamma is None else gamma)
     # _usable's cases: 0 every step usable, 1 none of a cut episode (γ = 1), 2 all but

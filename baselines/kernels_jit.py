@@ -23,15 +23,21 @@ def random_action(rng, mask, s, A):  # _Run.random_action: available[integers(si
 
 
 @_jit
-def choose(rng, f, mask, s, eps, A):  # _Run.epsilon_greedy over the available actions
-    if rng.random() < eps:
-        return random_action(rng, mask, s, A)
+def masked_max(f, mask, s, A):  # values[available].max()
     m = -np.inf
     first = True
     for b in range(A):
         if mask[s, b] and (first or f[b] > m):
             m = f[b]
             first = False
+    return m
+
+
+@_jit
+def choose(rng, f, mask, s, eps, A):  # _Run.epsilon_greedy over the available actions
+    if rng.random() < eps:
+        return random_action(rng, mask, s, A)
+    m = masked_max(f, mask, s, A)
     ties = 0
     for b in range(A):
         if mask[s, b] and f[b] == m:
@@ -101,14 +107,7 @@ def td_control(
         elif term:
             target = r
         else:
-            values(Q, N, t, kappa, f)
-            m = -np.inf
-            first = True
-            for b in range(A):
-                if mask[t, b] and (first or f[b] > m):
-                    m = f[b]
-                    first = False
-            target = r + gamma * m
+            target = r + gamma * masked_max(values(Q, N, t, kappa, f), mask, t, A)
         Q[s, a] += alpha / (1.0 + alpha_decay * (N[s, a] - 1)) * (target - Q[s, a])
         if term or trunc:
             needs_reset = True

@@ -360,6 +360,18 @@ def _first_visits(keys: list) -> dict:
     return first
 
 
+def _mc_control_settings(
+    exploring_starts: bool, epsilon: float, first_visit: bool, tail_tol: float
+) -> tuple[bool, float, bool, float]:
+    """Monte Carlo control's settings, checked (ε is 0 with exploring starts: greedy after
+    the random first action). The batched learners check theirs with this too."""
+    exploring_starts = check_bool("exploring_starts", exploring_starts)
+    first_visit = check_bool("first_visit", first_visit)
+    tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
+    epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
+    return exploring_starts, epsilon, first_visit, tail_tol
+
+
 def mc_control(
     env: gym.Env,
     *,
@@ -381,10 +393,9 @@ def mc_control(
     control: episodes start as the env starts them and follow ε-greedy in ``Q``.
     """
     run = _Run(env, steps, rng, gamma, callback, eval_freq)
-    exploring_starts = check_bool("exploring_starts", exploring_starts)
-    first_visit = check_bool("first_visit", first_visit)
-    tail_tol = check_range("tail_tol", tail_tol, 0.0, 1.0, open_low=True)
-    epsilon = 0.0 if exploring_starts else check_range("epsilon", epsilon, 0.0, 1.0)
+    exploring_starts, epsilon, first_visit, tail_tol = _mc_control_settings(
+        exploring_starts, epsilon, first_visit, tail_tol
+    )
     starts = None
     if exploring_starts:
         model = getattr(env.unwrapped, "model", None)

@@ -854,7 +854,7 @@ def _engine(engine: str, algo: str) -> str:
             )
         if not have_numba():
             raise ModuleNotFoundError(
-                "engine='numba' needs numba: pip install 'rlbasics[fast]' (or engine='numpy')"
+                "engine='numba' needs numba: pip install 'rlbasics[baselines]' (or engine='numpy')"
             )
         return "numba"
     return "numba" if algo in KERNELS and have_numba() else "numpy"

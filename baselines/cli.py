@@ -38,6 +38,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
         "tqdm",
         "cma",
         "sb3_contrib",
+        "numba",
     ),
     "sweep": ("pandas", "arch", "tomli"),
     "ray": ("ray",),

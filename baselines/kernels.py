@@ -1,9 +1,10 @@
-"""Compiled tabular TD control: Q-learning (with Géron's exploration function) and SARSA as
-numba kernels, one seed at a time, each equal bit for bit to its single learner.
+"""Compiled tabular control: Q-learning (with Géron's exploration function), SARSA, Monte
+Carlo control and Monte Carlo ES as numba kernels, one seed at a time, each equal bit for bit
+to its single learner.
 
-:func:`baselines.batched.batched_learn` runs these when numba is installed (the ``fast``
-extra) and the learner has a kernel (:data:`KERNELS`); otherwise the seeds run in lockstep
-on the vector env. A kernel replays what the single learner does, in its order:
+:func:`baselines.batched.batched_learn` runs these when numba is installed (it comes with
+the ``baselines`` extra) and the learner has a kernel (:data:`KERNELS`); otherwise the seeds
+run in lockstep on the vector env. A kernel replays what the single learner does, in its order:
 
 * the learner's draws come from the same ``np.random.Generator`` (numba implements numpy's
   ``random()`` and ``integers(0, n)`` on the generator's own bit generator, so the numbers

@@ -172,7 +172,8 @@ def test_the_engine_is_chosen_and_refused_by_name(monkeypatch):
     assert batched._engine("auto", "q-learning") == ("numba" if have_numba() else "numpy")
     monkeypatch.setattr(batched, "have_numba", lambda: False)  # as on a machine without it
     assert batched._engine("auto", "q-learning") == "numpy"
-    with pytest.raises(ModuleNotFoundError, match=r"needs numba: pip install 'rlbasics\[fast\]'"):
+    missing = r"needs numba: pip install 'rlbasics\[baselines\]'"
+    with pytest.raises(ModuleNotFoundError, match=missing):
         batched_learn(*args, steps=10, engine="numba")
     (got,) = batched_learn(*args, steps=300)  # auto: the lockstep, the same run
     (want,) = batched_learn(*args, steps=300, engine="numpy")

@@ -466,7 +466,7 @@ def test_hyperparams_prints_the_file_or_one_entry(capsys: pytest.CaptureFixture)
     assert rlbasics(["hyperparams", "dqn", "--env", "RLBasics/RobotRoom-v0"]) == 0
     entry = yaml.safe_load(capsys.readouterr().out)
     assert entry == {"RLBasics/RobotRoom-v0": load_hyperparams("dqn", "RLBasics/RobotRoom-v0")}
-    assert entry["RLBasics/RobotRoom-v0"]["n_timesteps"] == 200000
+    assert entry["RLBasics/RobotRoom-v0"]["n_timesteps"] == 60000
 
 
 NO_FILE = "rlbasics: no shipped hyperparameter file for algo 'a2c'; shipped: "

@@ -41,8 +41,9 @@ __all__ = ["KERNELS", "have_numba", "kernel_learn"]
 #: The learners with a kernel, by ``compare``'s name.
 KERNELS = ("q-learning", "q-learning-f", "sarsa", "mc-control", "mc-es")
 
-# the kernel's saved loop state, between calls
-_NEEDS_RESET, _S, _A, _ELAPSED, _T, _EPISODES = range(6)
+# where both kernels' saved loop states (``st``, see kernels_jit) keep the steps taken and
+# the episodes ended; the MC kernel's last entry says the run is over
+_T, _EPISODES, _MC_DONE = 4, 5, 9
 
 
 def have_numba() -> bool:
@@ -187,7 +188,7 @@ def _mc_learn(
         ep_s, ep_a = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
         ep_r, first = np.zeros(cap), np.full((S, A), -1, np.int64)
         st = np.array([0, 0, 0, 0, 0, 0, 0, 0, given, 0], np.int64)
-        while not st[9]:
+        while not st[_MC_DONE]:
             taken = int(st[_T])
             stop = min(steps, (taken // every + 1) * every)
             kernel(

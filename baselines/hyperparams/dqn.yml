@@ -53,8 +53,9 @@ RLBasics/RecyclingRobot-v0:
 # Behaviour is uniformly random throughout (off-policy Q-learning from random data), from
 # exploring starts (every episode begins in a uniformly random non-terminal state: the
 # data covers states 8-10 evenly), with a small step size and frequent target copies.
-# Issue 20 (seeds 0-4, the helper's wrapper): optimal from 46.8k, 48k, 32.4k, 44.4k, 33.6k
-# of 60k. The entry before (lin_0.005, target every 1000, no exploring starts, 200k): from
+# Issue 20 (seeds 0-4, this wrapper): optimal from 57.6k, 48k, 31.2k, 44.4k, 37.2k of 60k
+# (median 44.4k); with a scratch wrapper's other random starts, from 46.8k, 48k, 32.4k,
+# 44.4k, 33.6k. The entry before (lin_0.005, target every 1000, no exploring starts, 200k): from
 # 180k-196k. Did not help (seeds 0-1): lin_0.005/0.002/0.001 at 100k (from 74k-100k: the
 # step size is the noise floor); without exploring starts at 60k, lin_0.001 with targets
 # every 250 or 500 and lin_0.0005 every 250 (1 of 2 each: state 9); SGD lin_1.0/2.0 (2 of 2,

@@ -49,8 +49,9 @@ RLBasics/RecyclingRobot-v0:
 # π(Up|9) is 0.94 by the time the sign turns (+0.017 at the optimum). Exploring starts keep
 # the critic accurate in states 8-10 (value error 0.05 against 0.34 at 200k), the entropy
 # bonus keeps state 9 from collapsing, one-step-ish advantages (gae_lambda 0.8) cut the noise.
-# Issue 20 (seeds 0-4, the helper's wrapper): optimal from 120k, 240k, 300k, 120k, 190k of
-# 500k. The entry before (1M, 16 x 256, 20 epochs, gae_lambda 1, no bonus, no exploring
+# Issue 20 (seeds 0-4, this wrapper): optimal from 200k, 250k, 461k, 200k, 250k of 500k
+# (median 250k); with a scratch wrapper's other random starts, from 120k, 240k, 300k, 120k,
+# 190k. The entry before (1M, 16 x 256, 20 epochs, gae_lambda 1, no bonus, no exploring
 # starts): 1 of 5 in the deep sweep; with exploring starts: from 180k/200k (seeds 0, 1). At
 # 200k every setting tried failed seed 1 in state 9 (gae_lambda 0-1, ent_coef 0-0.03,
 # lin_0.005, clip 0.1/0.05, 64 envs, SGD lin_0.2-1.0); at 300k seed 1 still fails.

@@ -69,6 +69,18 @@ def successor(cdf, s, a, u):  # searchsorted(cdf[s, a], u, "right")
 
 
 @_jit
+def env_step(cdf, nxt, rew, terminal, s, a, u):  # TabularEnv.step on its tables
+    k = successor(cdf, s, a, u)
+    t = nxt[s, a, k]
+    return t, rew[s, a, k], terminal[t]
+
+
+@_jit
+def eps_at(eps0, eps1, decay_steps, t):  # _Schedule.eps(t)
+    return eps0 + min(1.0, t / decay_steps) * (eps1 - eps0)
+
+
+@_jit
 def td_control(
     sarsa, cdf, nxt, rew, terminal, mask, init_cdf, init_states, max_steps, gamma,
     alpha, alpha_decay, eps0, eps1, decay_steps, kappa, budget, stop, rng, env_rng,
@@ -85,15 +97,12 @@ def td_control(
             elapsed = 0
             needs_reset = False
             if sarsa:
-                eps = eps0 + min(1.0, t_total / decay_steps) * (eps1 - eps0)
+                eps = eps_at(eps0, eps1, decay_steps, t_total)
                 a = choose(rng, values(Q, N, s, -1.0, f), mask, s, eps, A)
         if not sarsa:
-            eps = eps0 + min(1.0, t_total / decay_steps) * (eps1 - eps0)
+            eps = eps_at(eps0, eps1, decay_steps, t_total)
             a = choose(rng, values(Q, N, s, kappa, f), mask, s, eps, A)
-        k = successor(cdf, s, a, env_rng.random())
-        t = nxt[s, a, k]
-        r = rew[s, a, k]
-        term = terminal[t]
+        t, r, term = env_step(cdf, nxt, rew, terminal, s, a, env_rng.random())
         elapsed += 1
         N[s, a] += 1
         t_total += 1
@@ -101,7 +110,7 @@ def td_control(
         if term or trunc:
             episodes += 1
         if sarsa:
-            eps = eps0 + min(1.0, t_total / decay_steps) * (eps1 - eps0)
+            eps = eps_at(eps0, eps1, decay_steps, t_total)
             a_next = choose(rng, values(Q, N, t, -1.0, f), mask, t, eps, A)
             target = r if term else r + gamma * Q[t, a_next]
         elif term:
@@ -173,14 +182,12 @@ def mc_control(
             elapsed = 0
             n = 0
             phase = 1
-        k = successor(cdf, s, a, env_rng.random())
-        t = nxt[s, a, k]
-        term = terminal[t]
+        t, r, term = env_step(cdf, nxt, rew, terminal, s, a, env_rng.random())
         elapsed += 1
         visits[s, a] += 1
         t_total += 1
         trunc = (max_steps > 0 and elapsed >= max_steps) or t_total >= budget
-        ep_s[n], ep_a[n], ep_r[n] = s, a, rew[s, a, k]
+        ep_s[n], ep_a[n], ep_r[n] = s, a, r
         n += 1
         if term or trunc:
             episodes += 1

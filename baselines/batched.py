@@ -69,7 +69,7 @@ from baselines.tabular import (
 )
 from baselines.truth import Learned
 from rl_envs.checks import check_bool, check_gamma, check_seed, check_size
-from rl_envs.envs.base import check_range
+from rl_envs.envs.base import TabularEnv, check_range
 from rl_envs.vector import TabularVectorEnv
 
 __all__ = ["BATCHED", "ENGINES", "BatchedCallback", "batched_learn", "batched_runs"]
@@ -310,23 +310,30 @@ class _Lockstep:
     ) -> None:
         seeds = _check_seeds(seeds)
         self.n = len(seeds)
-        self.envs = self.env = gym.make_vec(
-            env_id, num_envs=self.n, vectorization_mode="vector_entry_point", **(env_kwargs or {})
-        )
-        base = self.envs
-        if not isinstance(base, TabularVectorEnv):
+        # the tables' size from one env, before the vector env's per-copy arrays exist
+        single = gym.make(env_id, **(env_kwargs or {})).unwrapped
+        if not isinstance(single, TabularEnv):
             raise TypeError(
                 f"the batched learners need an RLBasics tabular env (a native vector env), "
-                f"got {type(base).__name__} for {env_id}"
+                f"got {type(single).__name__} for {env_id}"
             )
-        self.S = int(base.single_observation_space.n)
-        self.A = int(base.single_action_space.n)
+        self.S = int(single.observation_space.n)
+        self.A = int(single.action_space.n)
         check_size(
             f"{self.n:,} seeds in lockstep on {env_id}",
             TABLES_PER_SEED * 8 * self.n * self.S * self.A,
             MAX_BATCH_BYTES,
             way_past="run fewer seeds at once",
         )
+        self.envs = self.env = gym.make_vec(
+            env_id, num_envs=self.n, vectorization_mode="vector_entry_point", **(env_kwargs or {})
+        )
+        if not isinstance(self.envs, TabularVectorEnv):
+            raise TypeError(
+                f"the batched learners need an RLBasics tabular env (a native vector env), "
+                f"got {type(self.envs).__name__} for {env_id}"
+            )
+        base = self.envs
         self.budget = _positive("steps", steps)
         self.gamma = check_gamma(base.gamma if gamma is None else gamma)
         self.callback = callback

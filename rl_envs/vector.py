@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 from gymnasium.error import InvalidAction, ResetNeeded
@@ -35,8 +35,10 @@ from rl_envs.envs.cliff_room import CliffRoomEnv
 from rl_envs.envs.gridworld import GridWorldEnv
 from rl_envs.envs.recycling_robot import RecyclingRobotEnv
 from rl_envs.envs.robot_room import RobotRoomEnv
+from rl_envs.envs.sampling import SamplingTables
 from rl_envs.envs.three_state_mdp import ThreeStateMDPEnv
 from rl_envs.envs.tic_tac_toe import TicTacToeEnv
+from rl_envs.model import TabularModel
 
 __all__ = [
     "CliffRoomVectorEnv",
@@ -68,11 +70,22 @@ class _Streams:
     step), ``common`` is that position and :meth:`take_one_each` is a row of ``cols``, the
     blocks stored copy by column so that the next number of every copy is contiguous."""
 
-    def __init__(self, n: int, draw: Callable[[np.random.Generator, int], NDArray], block: int):
+    def __init__(
+        self,
+        n: int,
+        draw: Callable[[np.random.Generator, int], NDArray],
+        block: int,
+        bins: int = 0,
+    ):
         self.draw = draw
         self.block = block
         self.generators: list[np.random.Generator | None] = [None] * n
         self.cols = np.zeros((block, n))  # cols[j, i]: copy i's j-th number of its block
+        self._rows = list(self.cols)  # its rows as views, made once (a view costs 0.15 µs)
+        # with bins = B > 0, each number's bucket floor(u·B) too, computed a block at a time
+        self.bins = bins
+        self.bin_cols = np.zeros((block, n) if bins else (0, n), np.int64)
+        self._bin_rows = list(self.bin_cols)
         self.pos = np.full(n, block)
         self.common: int | None = block
 
@@ -96,6 +109,8 @@ class _Streams:
             raise ResetNeeded("call reset() before step()")
         self.cols[: tail.size, i] = tail
         self.cols[tail.size :, i] = self.draw(gen, self.block - tail.size)
+        if self.bins:
+            self.bin_cols[:, i] = self.cols[:, i] * self.bins  # exact: bins is 2^k
 
     def take_one_each(self) -> NDArray[np.float64]:
         """The next number of every copy, ``(n,)``."""
@@ -106,9 +121,23 @@ class _Streams:
             if any(g is None for g in self.generators):
                 raise ResetNeeded("call reset() before step()")
             self.cols[:] = np.stack([self.draw(g, self.block) for g in self.generators], 1)
+            if self.bins:
+                self.bin_cols[:] = self.cols * self.bins  # truncated, as floor(u·B) >= 0
             c = 0
         self.common = c + 1
-        return self.cols[c]
+        return self._rows[c]
+
+    def take_one_each_binned(self) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+        """:meth:`take_one_each` and the numbers' buckets ``floor(u·bins)``."""
+        c = self.common
+        if c is not None and c < self.block:
+            self.common = c + 1
+            return self._rows[c], self._bin_rows[c]
+        u = self.take_one_each()
+        c = self.common
+        if c is None:  # taken copy by copy
+            return u, (u * self.bins).astype(np.int64)
+        return u, self._bin_rows[c - 1]
 
     def skip_one_each(self) -> None:
         """Every copy uses up its next number without looking at it."""
@@ -138,6 +167,60 @@ class _Streams:
 # the ufuncs' own reductions: ndarray.max()/.any() add a Python wrapper (numpy/_core/_methods)
 _max = np.maximum.reduce
 _any = np.logical_or.reduce
+# 0-d operands: a ufunc converts a Python int operand anew on every call (about 0.5 µs at
+# 64 copies, as much as the operation itself)
+_ONE = np.array(1, np.int64)
+_INT64 = np.dtype(np.int64)  # native int64 (a dtype compares faster by identity)
+_MINUS_ONE = np.array(-1, np.int64)
+
+
+def _largest(a: NDArray[np.int64]) -> int:
+    """``a``'s largest element read as unsigned, so that a negative one is huge: by argmax,
+    which is a third of a ``maximum.reduce`` at 64 copies."""
+    u = a.view(np.uint64)
+    return int(u[u.argmax()])
+
+
+#: The most buckets per row :func:`_buckets` tries, and the most bytes its tables may take.
+BUCKETS_MAX = 64
+BUCKET_BYTES_MAX = 2**26
+
+
+def _buckets(
+    cdf_rows: NDArray[np.float64],
+) -> tuple[np.float64, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]] | None:
+    """``searchsorted(cdf_rows[r], u, "right")`` for many successors in two gathers and one
+    comparison, exactly.
+
+    ``[0, 1)`` is cut into ``B`` equal buckets, ``B`` the smallest power of 2 (up to
+    :data:`BUCKETS_MAX`) for which no bucket holds more than one of a row's cumulative
+    probabilities strictly inside it. For a draw ``u`` in bucket ``b = floor(u·B)`` (exact,
+    as ``B`` is a power of 2) of row ``r``, the successor is then ``lo[r, b]`` (those
+    cumulative probabilities at most the bucket's left end) plus whether ``u`` reaches the
+    one inside the bucket (2.0 where none is). Returns ``(B, r·B, lo as flat indices r·K +
+    k, the inner cumulative probabilities)``, or None when no ``B`` works or the tables would
+    pass :data:`BUCKET_BYTES_MAX`."""
+    R, K = cdf_rows.shape
+    inner = cdf_rows[:, :-1]  # the last column is 1.0: never <= u < 1
+    B = 4
+    while B <= BUCKETS_MAX and R * B * 16 <= BUCKET_BYTES_MAX:
+        k_lo = np.empty((R, B), np.int64)
+        k_hi = np.empty((R, B), np.int64)
+        for b in range(B):  # bucket b is [b/B, (b+1)/B), both ends exact
+            k_lo[:, b] = (inner <= b / B).sum(axis=1)
+            k_hi[:, b] = (inner < (b + 1) / B).sum(axis=1)
+        if (k_hi - k_lo).max() <= 1:
+            rows = np.arange(R, dtype=np.int64)[:, None]
+            padded = np.concatenate([inner, np.full((R, 1), 2.0)], axis=1)
+            cut = np.where(k_hi > k_lo, padded[rows, k_lo], 2.0)
+            return (
+                np.float64(B),
+                rows[:, 0] * B,
+                (rows * K + k_lo).ravel(),
+                np.ascontiguousarray(cut.ravel()),
+            )
+        B *= 2
+    return None
 
 
 def _seeds(seed: int | Sequence[int | None] | None, n: int) -> list[int | None]:
@@ -192,12 +275,13 @@ class _BatchedEnv(VectorEnv, abc.ABC):
         autoreset_mode: AutoresetMode | str,
         draw: Callable[[np.random.Generator, int], NDArray],
         most_per_call: int = 1,
+        bins: int = 0,
     ) -> None:
         num_envs = check_int("num_envs", num_envs, low=1)
         block = max(256, 2 * most_per_call)
         check_size(  # before any per-copy array or generator exists
             f"{num_envs:,} copies",
-            num_envs * (8 * block + COPY_OVERHEAD_BYTES),
+            num_envs * (8 * block * (2 if bins else 1) + COPY_OVERHEAD_BYTES),
             MAX_VECTOR_BYTES,
             way_past="use fewer copies (num_envs), or raise rl_envs.vector.MAX_VECTOR_BYTES",
         )
@@ -227,7 +311,7 @@ class _BatchedEnv(VectorEnv, abc.ABC):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         # a block holds at least the most numbers one call takes (a bandit reset takes k)
-        self.streams = _Streams(self.num_envs, draw, block=block)
+        self.streams = _Streams(self.num_envs, draw, block=block, bins=bins)
         self.elapsed = np.zeros(self.num_envs, np.int64)
         self.needs_reset = np.zeros(self.num_envs, bool)  # NEXT_STEP: reset on the next step
         self.done = np.ones(self.num_envs, bool)  # DISABLED: must be reset before a step
@@ -394,6 +478,79 @@ def _merge(info: dict[str, Any], extra: dict[str, NDArray], rows: NDArray[np.int
     return out
 
 
+class _StepTables(NamedTuple):
+    """The vector env's flat copies of a model's sampling tables, indexed by
+    ``(s·A + a)·K + k``, and what its one-pass step reads besides."""
+
+    reset_row: int | None  # S·A when the start distribution fits in a row, else None
+    redirect: bool  # the one-pass step without a branch on resets applies
+    starts_live: bool  # no start state is terminal
+    cdf_rows: NDArray[np.float64]  # (rows, K)
+    cdf_cols: list[NDArray[np.float64]] | None  # K = 2: the cdf's first column
+    buckets: tuple | None  # K > 2: see _buckets
+    next_flat: NDArray[np.int64]
+    rew_flat: NDArray[np.float64]
+    prob_flat: NDArray[np.float64]
+    base_flat: NDArray[np.int64]  # the successor's row base t·A
+    term_flat: NDArray[np.bool_]  # whether the successor is terminal
+    ends: bool  # some transition terminates
+    row_k: NDArray[np.int64]  # row·K
+
+    @classmethod
+    def build(cls, model: TabularModel) -> _StepTables:
+        tb = SamplingTables.of(model)
+        S, A, K = tb.cdf.shape
+        starts = tb.init_states
+        # When the start distribution fits in K entries it becomes A more rows from S·A on,
+        # identical, so that a copy whose row base is S·A resets whatever its action (same
+        # order and cumulative sums as the single env's reset)
+        reset_row = S * A if starts.size <= K else None
+        tables = [tb.cdf, tb.next_state, tb.reward, tb.prob]
+        if reset_row is not None:
+            pad = K - starts.size
+            extra = [
+                np.r_[tb.init_cdf, np.ones(pad)],
+                np.r_[starts, np.zeros(pad, np.int64)],
+                np.zeros(K),
+                np.r_[model.initial[starts], np.zeros(pad)],
+            ]
+            tables = [
+                np.concatenate([t.reshape(S * A, K), np.broadcast_to(e, (A, K))])
+                for t, e in zip(tables, extra, strict=True)
+            ]
+        cdf_rows = tables[0].reshape(-1, K)
+        next_flat, rew_flat, prob_flat = (t.ravel() for t in tables[1:])
+        # The one-pass step without a branch on resets: each copy keeps the row base of its
+        # next step (s·A, or S·A when it must reset), gathered per outcome like the state,
+        # and the rows' K-fold offsets and terminal flags are gathered too. When a start
+        # may be terminal, or the starts do not fit in a row, resets take their own branch.
+        starts_live = not tb.terminal[starts].any()
+        term_flat = tb.terminal[next_flat]
+        # Two successors per row: the cdf's first column (the second is 1.0). More: the
+        # draw's bucket, the streams keeping each draw's bucket too (see _buckets), or
+        # failing that the whole rows.
+        out = cls(
+            reset_row=reset_row,
+            redirect=reset_row is not None and starts_live,
+            starts_live=starts_live,
+            cdf_rows=cdf_rows,
+            cdf_cols=[np.ascontiguousarray(cdf_rows[:, 0])] if K == 2 else None,
+            buckets=_buckets(cdf_rows) if K > 2 else None,
+            next_flat=next_flat,
+            rew_flat=rew_flat,
+            prob_flat=prob_flat,
+            base_flat=next_flat * A,
+            term_flat=term_flat,
+            ends=bool(term_flat.any()),
+            row_k=np.arange(cdf_rows.shape[0], dtype=np.int64) * K,
+        )
+        for x in out:  # shared by every vector env of the model: read-only
+            for arr in x if isinstance(x, list | tuple) else [x]:
+                if isinstance(arr, np.ndarray):
+                    arr.setflags(write=False)
+        return out
+
+
 class TabularVectorEnv(_BatchedEnv):
     """``num_envs`` copies of a :class:`~rl_envs.envs.base.TabularEnv`, sampling the same
     model with the same cumulative tables as the single env (so a copy's trajectory is the
@@ -421,51 +578,32 @@ class TabularVectorEnv(_BatchedEnv):
         **kwargs: Any,
     ) -> None:
         single = self.env_class(render_mode=render_mode, **kwargs)
-        self._setup(single, num_envs, max_episode_steps, autoreset_mode, lambda g, k: g.random(k))
         self.model = single.model
         self.gamma = single.gamma
         self.tables = tb = single.tables  # = SamplingTables.of(self.model): the single env's
-        self.s = np.full(self.num_envs, single.s, np.int64)
         self._terminal = tb.terminal
-        # flat copies of the sampling tables, indexed by (s·A + a)·K + k. When the start
-        # distribution fits in K entries it becomes one more row, S·A: a copy that resets
-        # samples that row (same order and cumulative sums as the single env's reset)
-        S, A, K = tb.cdf.shape
-        starts = tb.init_states
-        self._A, self._K = A, K
-        self._reset_row = S * A if starts.size <= K else None
-        tables = [tb.cdf, tb.next_state, tb.reward, tb.prob]
-        if self._reset_row is not None:
-            # A identical reset rows S·A .. S·A + A - 1, so that a copy whose row base is
-            # S·A resets whatever its action
-            pad = K - starts.size
-            extra = [
-                np.r_[tb.init_cdf, np.ones(pad)],
-                np.r_[starts, np.zeros(pad, np.int64)],
-                np.zeros(K),
-                np.r_[self.model.initial[starts], np.zeros(pad)],
-            ]
-            tables = [
-                np.concatenate([t.reshape(S * A, K), np.broadcast_to(e, (A, K))])
-                for t, e in zip(tables, extra, strict=True)
-            ]
-        self._cdf_rows = tables[0].reshape(-1, K)
-        self._next_flat, self._rew_flat, self._prob_flat = (t.ravel() for t in tables[1:])
-        # The one-pass step without a branch on resets: each copy keeps the row base of its
-        # next step (s·A, or S·A when it must reset), gathered per outcome like the state,
-        # and the rows' K-fold offsets and terminal flags are gathered too. When a start
-        # may be terminal, or the starts do not fit in a row, resets take their own branch.
-        self._redirect = self._reset_row is not None and not tb.terminal[starts].any()
-        self._base_flat = self._next_flat * A
-        self._term_flat = tb.terminal[self._next_flat]
-        self._ends = bool(self._term_flat.any())  # some transition terminates
-        self._row_k = np.arange(self._cdf_rows.shape[0], dtype=np.int64) * K
-        self._base = np.zeros(self.num_envs, np.int64)
-        # with few successors per row, the columns of the cdf but the last (always 1.0)
-        self._cdf_cols = (
-            [np.ascontiguousarray(self._cdf_rows[:, j]) for j in range(K - 1)] if K <= 4 else None
+        self._A, self._K = tb.cdf.shape[1:]
+        # built once per model (and bucket bounds), like the single env's SamplingTables
+        key = f"_vector_step_tables_{BUCKETS_MAX}_{BUCKET_BYTES_MAX}"
+        st = self.model.derived(key, _StepTables.build)
+        self._reset_row, self._redirect, self._starts_live = (
+            st.reset_row,
+            st.redirect,
+            st.starts_live,
         )
-        self._starts_live = not tb.terminal[starts].any()
+        self._cdf_rows, self._cdf_cols, self._buckets = st.cdf_rows, st.cdf_cols, st.buckets
+        self._next_flat, self._rew_flat, self._prob_flat = st.next_flat, st.rew_flat, st.prob_flat
+        self._base_flat, self._term_flat, self._ends = st.base_flat, st.term_flat, st.ends
+        self._row_k = st.row_k
+        self._reset_base = np.array(-1 if st.reset_row is None else st.reset_row)
+        bins = int(self._buckets[0]) if self._buckets is not None else 0
+        self._setup(
+            single, num_envs, max_episode_steps, autoreset_mode, lambda g, k: g.random(k), bins=bins
+        )
+        self.s = np.full(self.num_envs, single.s, np.int64)
+        self._base = np.zeros(self.num_envs, np.int64)
+        self._limit = np.array(self.max_episode_steps or 0, np.int64)  # 0-d: see _ONE
+        self._shape = (self.num_envs,)
         # every copy has every info key: one read-only all-true "_key" mask serves them all
         self._everyone = np.ones(self.num_envs, bool)
         self._everyone.setflags(write=False)
@@ -479,11 +617,14 @@ class TabularVectorEnv(_BatchedEnv):
         if not self._fast:
             return super().step(actions)
         a = actions
-        if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != (self.num_envs,):
+        if type(a) is not np.ndarray or a.dtype is not _INT64 or a.shape != self._shape:
             a = _check_actions(a, self.num_envs, self._A)
-        elif _max(a.view(np.uint64)) >= self._A:  # negative actions wrap to huge ones
+        elif _largest(a) >= self._A:
             _check_actions(a, self.num_envs, self._A)  # raises, naming the copy
-        t, reward, terminated, truncated, prob = self.advance(a)
+        if self._redirect:
+            t, reward, terminated, truncated, prob = self._advance_redirect(a, True)
+        else:
+            t, reward, terminated, truncated, prob = self.advance(a)
         info = {"prob": prob, "_prob": self._everyone}
         if self.tables.masked:
             info["action_mask"] = self.tables.action_mask.take(t, axis=0)
@@ -568,12 +709,20 @@ class TabularVectorEnv(_BatchedEnv):
             self.streams.skip_one_each()  # one successor per row: the draw decides nothing
             idx = row
         else:  # + how many cumulative probabilities are <= u (searchsorted, "right")
-            u = self.streams.take_one_each()
-            idx = self._row_k[row]
+            if self._buckets is not None:
+                u, bins = self.streams.take_one_each_binned()
+            else:
+                u = self.streams.take_one_each()
             if self._cdf_cols is not None:  # a few successors: one gather per column
+                idx = self._row_k[row]
                 for col in self._cdf_cols:
                     idx = idx + (col[row] <= u)
+            elif self._buckets is not None:
+                _, row_b, idx_lo, inner = self._buckets
+                key = row_b[row] + bins
+                idx = idx_lo[key] + (inner[key] <= u)
             else:
+                idx = self._row_k[row]
                 idx = idx + (self._cdf_rows.take(row, axis=0) > u[:, None]).argmax(axis=1)
         t = self._next_flat[idx]
         reward = self._rew_flat[idx]
@@ -581,15 +730,15 @@ class TabularVectorEnv(_BatchedEnv):
         terminated = self._term_flat[idx]
         base = self._base_flat[idx]
         elapsed = self.elapsed
-        elapsed += 1
+        elapsed += _ONE
         if self.max_episode_steps is None:
             truncated = np.zeros(self.num_envs, bool)
             ended = terminated.copy()
         else:
-            truncated = elapsed >= self.max_episode_steps
+            truncated = elapsed >= self._limit
             ended = terminated | truncated if self._ends else truncated.copy()
-        base[ended] = self._reset_row
-        elapsed[ended] = -1
+        np.copyto(base, self._reset_base, where=ended)  # a third faster than base[ended] =
+        np.copyto(elapsed, _MINUS_ONE, where=ended)
         self.needs_reset = ended
         self._base = base
         self.s = t
@@ -701,7 +850,7 @@ class KArmedBanditVectorEnv(_BatchedEnv):
         a = actions
         if type(a) is not np.ndarray or a.dtype != np.int64 or a.shape != (self.num_envs,):
             a = _check_actions(a, self.num_envs, self.k)
-        elif _max(a.view(np.uint64)) >= self.k:  # negative actions wrap to huge ones
+        elif _largest(a) >= self.k:
             _check_actions(a, self.num_envs, self.k)  # raises, naming the copy
         chosen = self.q.ravel().take(self._rows + a)
         noise = self.streams.take_one_each()

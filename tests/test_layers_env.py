@@ -177,7 +177,12 @@ def test_sampling_leaves_on_the_model_only_its_sampling_tables(env_id):
     single.reset(seed=0)
     single.step(0)
     for model in (envs.unwrapped.model, single.model):
-        assert set(model.__dict__) == _MODEL_ATTRIBUTES | {"_sampling_tables"}
+        extra = set(model.__dict__) - _MODEL_ATTRIBUTES - {"_sampling_tables"}
+        assert "_sampling_tables" in model.__dict__
+        if model is envs.unwrapped.model:  # and the vector env's flat tables
+            assert len(extra) == 1 and extra.pop().startswith("_vector_step_tables_")
+        else:
+            assert extra == set()
 
 
 # ---------------------------------------------------------------------------- the tables

@@ -295,3 +295,101 @@ def test_render_task_and_fixed_q_star():
         fixed.fixed_q_star[0] = 9.0
     fixed.reset(seed=0)
     np.testing.assert_array_equal(fixed.q_star, fixed.fixed_q_star)
+
+
+# ------------------------------------------------------- the draw's bucket (many successors)
+def _cdf_rows(probs_per_row, K):
+    """Rows as SamplingTables lays them out: cumulative, exactly 1 from the last on."""
+    rows = np.ones((len(probs_per_row), K))
+    for r, p in enumerate(probs_per_row):
+        rows[r, : len(p) - 1] = np.cumsum(p)[:-1]
+    return rows
+
+
+def test_the_draw_bucket_finds_the_successor_searchsorted_finds():
+    rng = np.random.default_rng(5)
+    K = 9
+    # no two cuts of a row closer than 2/99 (so that some bucket size separates them)
+    weights = [rng.integers(2, 12, m) for m in rng.integers(1, K + 1, 300)]
+    probs = [w / w.sum() for w in weights]
+    probs += [np.full(m, 1 / m) for m in range(1, K + 1)]  # tic-tac-toe's replies
+    rows = _cdf_rows(probs, K)
+    found = rl_envs.vector._buckets(rows)
+    assert found is not None
+    B, row_b, idx_lo, inner = found
+    assert B in (4, 8, 16, 32, 64) and 2 ** round(np.log2(B)) == B
+    # draws on every cumulative probability, just below it, on every bucket edge, at random
+    cuts = np.unique(rows[rows < 1])
+    edges = np.arange(int(B)) / B
+    u = np.concatenate(
+        [cuts, np.nextafter(cuts, 0), edges, np.nextafter(edges[1:], 0), rng.random(2000)]
+    )
+    r = rng.integers(0, len(rows), u.size)
+    r[: len(probs)] = np.arange(len(probs))
+    key = row_b[r] + (u * B).astype(np.int64)
+    got = idx_lo[key] + (inner[key] <= u)
+    want = r * K + np.array(
+        [np.searchsorted(rows[i], x, side="right") for i, x in zip(r, u, strict=True)]
+    )
+    np.testing.assert_array_equal(got, want)
+
+
+def test_the_draw_bucket_grows_with_the_closest_cuts_and_gives_up_past_its_most():
+    K = 4
+    assert rl_envs.vector._buckets(_cdf_rows([[0.5, 0.25, 0.25]], K))[0] == 4
+    assert rl_envs.vector._buckets(_cdf_rows([[0.3, 0.05, 0.65]], K))[0] == 16  # 0.3 | 0.35
+    close = 0.5 / rl_envs.vector.BUCKETS_MAX  # two cuts inside one bucket of the finest cut
+    assert rl_envs.vector._buckets(_cdf_rows([[0.6, close, 0.4 - close]], K)) is None
+
+
+def test_without_buckets_the_whole_rows_give_the_same_steps(monkeypatch):
+    """The fallback for rows whose cuts no bucket size separates (or too big tables)."""
+    monkeypatch.setattr(rl_envs.vector, "BUCKETS_MAX", 2)
+    ours, sync = pair("RLBasics/TicTacToe-v0", 5, AutoresetMode.NEXT_STEP)
+    assert ours.unwrapped._buckets is None
+    run_both(ours, sync, 600)
+
+
+@pytest.mark.parametrize("name", ["TicTacToe", "RobotRoom", "ThreeStateMDP", "RecyclingRobot"])
+def test_draws_on_the_cuts_take_the_successor_the_single_env_takes(name):
+    """The stochastic envs' one-pass step (tic-tac-toe's by buckets, the others' by the cdf's
+    columns) fed draws on its rows' cumulative probabilities and just below them, where
+    ``<`` and ``<=`` part ways."""
+    n = 64
+    envs = getattr(rl_envs.vector, f"{name}VectorEnv")(n, max_episode_steps=50)
+    assert envs._redirect
+    tb = envs.tables
+    rng = np.random.default_rng(2)
+    envs.reset(seed=0)
+    checked = 0
+    for _ in range(400):
+        s = envs.s.copy()
+        legal = tb.action_mask[s]
+        a = np.array([rng.choice(np.flatnonzero(m)) for m in legal])
+        cdf = tb.cdf[s, a]
+        j = rng.integers(0, np.maximum(tb.counts[s * envs._A + a] - 1, 1))
+        u = cdf[np.arange(n), j]
+        u = np.where(rng.random(n) < 0.5, u, np.nextafter(u, 0))
+        u = np.where(u < 1, u, rng.random(n))
+        streams = envs.streams
+        if streams.common is None or streams.common == streams.block:
+            envs.step(a)  # a fresh block is drawn first: not this step
+            continue
+        streams.cols[streams.common] = u  # and its buckets, as the streams keep them
+        if streams.bins:
+            streams.bin_cols[streams.common] = np.floor(u * streams.bins)
+        waiting = envs.needs_reset.copy()
+        t = envs.step(a)[0]
+        k = np.array([np.searchsorted(row, x, side="right") for row, x in zip(cdf, u, strict=True)])
+        want = tb.next_state[s, a, k]
+        np.testing.assert_array_equal(t[~waiting], want[~waiting])
+        checked += int((~waiting).sum())
+    assert checked > 10_000
+
+
+def test_the_step_tables_are_built_once_per_model_and_read_only():
+    one, two = (rl_envs.vector.TicTacToeVectorEnv(n) for n in (3, 5))
+    assert one._next_flat is two._next_flat and one._buckets is two._buckets
+    for table in (one._next_flat, one._cdf_rows, one._buckets[2], one._base_flat):
+        with pytest.raises(ValueError, match="read-only"):
+            table[0] = 1

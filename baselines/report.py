@@ -125,7 +125,9 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
     """One row per env × algo × variant of :func:`~baselines.sweep.load_results`' table:
     ``runs`` (finished), ``failed``, ``seeds``, ``score_iqm``/``_low``/``_high``,
     ``value_error_iqm``/``_low``/``_high``, ``optimal_runs``, ``optimal_fraction``,
-    ``steps_to_optimal_median`` and the env's exact ``return_optimal``."""
+    ``steps_to_optimal_median`` (over the runs that stayed optimal),
+    ``steps_to_optimal_iqm``/``_low``/``_high`` (over all runs, +inf for a run that never
+    stayed optimal) and the env's exact ``return_optimal``."""
     if frame.empty:
         raise ValueError("the store has no runs yet")
     rows = []
@@ -150,9 +152,17 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
             row["optimal_runs"] = int(reached.sum())
             row["optimal_fraction"] = float(reached.mean())
             row["steps_to_optimal_median"] = float(np.median(steps)) if len(steps) else np.nan
+            # every run counts: one that never stayed optimal took infinitely many steps
+            since = metric_values(ok, "steps_to_optimal")
+            point, low, high = iqm_interval(
+                np.where(reached.to_numpy(), since, np.inf), reps=reps, seed=seed
+            )
+            row.update(steps_to_optimal_iqm=point, steps_to_optimal_low=low,
+                       steps_to_optimal_high=high)  # fmt: skip
         else:  # a prediction learner (or no finished run): no policy to be optimal
             row.update(optimal_runs=np.nan, optimal_fraction=np.nan,
-                       steps_to_optimal_median=np.nan)  # fmt: skip
+                       steps_to_optimal_median=np.nan, steps_to_optimal_iqm=np.nan,
+                       steps_to_optimal_low=np.nan, steps_to_optimal_high=np.nan)  # fmt: skip
         row["return_optimal"] = _first(ok, "return_optimal")
         rows.append(row)
     return pd.DataFrame(rows)

@@ -131,6 +131,11 @@ def test_summary_matches_a_direct_computation():
     assert (b["optimal_runs"], b["optimal_fraction"], b["steps_to_optimal_median"]) == (
         6, 0.75, 35.0
     )  # fmt: skip
+    # steps to optimal over every run, +inf for the two that never stayed optimal: the IQM
+    # of 10, 20, ..., 60, inf, inf is the mean of 30, 40, 50, 60
+    assert b["steps_to_optimal_iqm"] == 45.0
+    assert 10 <= b["steps_to_optimal_low"] <= 45.0 <= b["steps_to_optimal_high"]
+    assert a["steps_to_optimal_iqm"] == np.inf  # 4 of 5 never: the middle runs are all inf
     text = format_summary(summary)
     assert "0.6667 [0.3000, 0.9667]" in text
     assert "5+1✗" in text and "1/5" in text and "6/8" in text

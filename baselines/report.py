@@ -127,7 +127,10 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
     ``value_error_iqm``/``_low``/``_high``, ``optimal_runs``, ``optimal_fraction``,
     ``steps_to_optimal_median`` (over the runs that stayed optimal),
     ``steps_to_optimal_iqm``/``_low``/``_high`` (over all runs, +inf for a run that never
-    stayed optimal) and the env's exact ``return_optimal``."""
+    stayed optimal), the same on its own play (``optimal_on_policy_runs``,
+    ``steps_to_optimal_on_policy_median``/``_iqm``/``_low``/``_high``: an optimal action in
+    every state the greedy policy reaches, see :func:`_on_policy_since`) and the env's exact
+    ``return_optimal``."""
     if frame.empty:
         raise ValueError("the store has no runs yet")
     rows = []
@@ -159,13 +162,56 @@ def summarize(frame: pd.DataFrame, *, reps: int = 10_000, seed: int = 0) -> pd.D
             )
             row.update(steps_to_optimal_iqm=point, steps_to_optimal_low=low,
                        steps_to_optimal_high=high)  # fmt: skip
+            # the verdict on its own play (tic-tac-toe: most positions are never reached)
+            own = np.array([_on_policy_since(c) for c in ok.get("curve", [None] * len(ok))])
+            if np.isnan(own).all():  # no on-policy agreement (the LQ system's policies)
+                own = np.full(0, np.nan)
+            row["optimal_on_policy_runs"] = int(np.isfinite(own).sum()) if own.size else np.nan
+            row["steps_to_optimal_on_policy_median"] = (
+                float(np.median(own[np.isfinite(own)])) if np.isfinite(own).any() else np.nan
+            )
+            point, low, high = iqm_interval(own, reps=reps, seed=seed)
+            row.update(steps_to_optimal_on_policy_iqm=point,
+                       steps_to_optimal_on_policy_low=low,
+                       steps_to_optimal_on_policy_high=high)  # fmt: skip
         else:  # a prediction learner (or no finished run): no policy to be optimal
-            row.update(optimal_runs=np.nan, optimal_fraction=np.nan,
-                       steps_to_optimal_median=np.nan, steps_to_optimal_iqm=np.nan,
-                       steps_to_optimal_low=np.nan, steps_to_optimal_high=np.nan)  # fmt: skip
+            row.update({key: np.nan for key in _OPTIMAL_COLUMNS})
         row["return_optimal"] = _first(ok, "return_optimal")
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+_OPTIMAL_COLUMNS = (
+    "optimal_runs",
+    "optimal_fraction",
+    "steps_to_optimal_median",
+    "steps_to_optimal_iqm",
+    "steps_to_optimal_low",
+    "steps_to_optimal_high",
+    "optimal_on_policy_runs",
+    "steps_to_optimal_on_policy_median",
+    "steps_to_optimal_on_policy_iqm",
+    "steps_to_optimal_on_policy_low",
+    "steps_to_optimal_on_policy_high",
+)
+
+
+def _on_policy_since(curve: Any) -> float:
+    """The step from which a run's greedy policy stayed optimal on its own play: an optimal
+    action in every state it reaches from the start (``policy_agreement_on_policy`` 1) and
+    its exact score, and an actor's stochastic score, within 1%. +inf if its last
+    evaluation is not; NaN where the curve has no on-policy agreement (no tabular policy)."""
+    if not isinstance(curve, list) or not curve:
+        return np.nan
+    if any(row.get("policy_agreement_on_policy") is None for row in curve):
+        return np.nan
+    since = np.inf
+    for row in curve:
+        scores = [row.get("normalized_score"), row.get("normalized_score_stochastic")]
+        scores = [x for x in scores if x is not None]
+        ok = row["policy_agreement_on_policy"] == 1.0 and bool(scores) and min(scores) >= 0.99
+        since = (row["timesteps"] if since == np.inf else since) if ok else np.inf
+    return float(since)
 
 
 def run_groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.DataFrame]]:

@@ -270,3 +270,42 @@ def test_variants_of_one_env_with_other_optima_get_their_own_heading():
     assert headings == ["E   (exact optimal return 17.5)", "E   (exact optimal return -1.02257)"]
     block = text.split(headings[1])[1].split("\n\n")[0]
     assert "env.step_reward=-0.5" in block and "alpha=0.5" not in block
+
+
+def _own_curve(flags_agreement, scores, stochastic=None):
+    return [
+        {"timesteps": 10 * i, "policy_agreement_on_policy": agree, "normalized_score": score,
+         "normalized_score_stochastic": None if stochastic is None else stochastic[i]}
+        for i, (agree, score) in enumerate(zip(flags_agreement, scores, strict=True))
+    ]  # fmt: skip
+
+
+def test_the_verdict_on_its_own_play_holds_from_the_first_step_it_holds_to_the_end():
+    from baselines.report import _on_policy_since
+
+    assert _on_policy_since(_own_curve([1.0, 1.0, 1.0], [1.0, 1.0, 1.0])) == 0
+    assert _on_policy_since(_own_curve([1.0, 0.9, 1.0, 1.0], [1.0] * 4)) == 20
+    assert _on_policy_since(_own_curve([1.0, 1.0, 1.0], [1.0, 0.995, 0.989])) == np.inf
+    # an actor: its stochastic score counts too (0.99 is enough, 0.9899 is not)
+    assert _on_policy_since(_own_curve([1.0] * 3, [1.0] * 3, [0.5, 0.99, 0.995])) == 10
+    assert _on_policy_since(_own_curve([1.0] * 3, [1.0] * 3, [0.99, 0.9899, 1.0])) == 20
+    assert _on_policy_since(_own_curve([1.0, 1.0, 0.999], [1.0] * 3)) == np.inf  # near-miss
+    assert np.isnan(_on_policy_since([{"timesteps": 0, "normalized_score": 1.0}]))  # LQ-like
+    assert np.isnan(_on_policy_since(None))
+
+
+def test_the_summary_counts_runs_optimal_on_their_own_play():
+    rows = [
+        {"run_id": f"t{i}", "status": "ok", "env_id": "E", "algo": "dqn", "seed": i,
+         "variant": "default", "normalized_score": 1.0, "value_error_max": 0.1,
+         "steps_to_optimal": None, "return_optimal": 0.99,
+         "curve": _own_curve([1.0, 1.0, 1.0] if i < 3 else [1.0, 1.0, 0.99], [1.0] * 3)
+         if i != 1 else _own_curve([0.5, 1.0, 1.0], [1.0] * 3)}
+        for i in range(5)
+    ]  # fmt: skip
+    row = summarize(pd.DataFrame(rows), reps=200).iloc[0]
+    assert row["optimal_runs"] == 0  # every state: never
+    assert row["optimal_on_policy_runs"] == 3  # seeds 0 and 2 from step 0, seed 1 from 10
+    assert row["steps_to_optimal_on_policy_median"] == 0
+    # the IQM of 0, 0, 10, inf, inf is the mean of 0, 10, inf
+    assert row["steps_to_optimal_on_policy_iqm"] == np.inf

@@ -188,7 +188,7 @@ BUCKET_BYTES_MAX = 2**26
 
 def _buckets(
     cdf_rows: NDArray[np.float64],
-) -> tuple[np.float64, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]] | None:
+) -> tuple[int, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]] | None:
     """``searchsorted(cdf_rows[r], u, "right")`` for many successors in two gathers and one
     comparison, exactly.
 
@@ -214,7 +214,7 @@ def _buckets(
             padded = np.concatenate([inner, np.full((R, 1), 2.0)], axis=1)
             cut = np.where(k_hi > k_lo, padded[rows, k_lo], 2.0)
             return (
-                np.float64(B),
+                B,
                 rows[:, 0] * B,
                 (rows * K + k_lo).ravel(),
                 np.ascontiguousarray(cut.ravel()),
@@ -487,7 +487,7 @@ class _StepTables(NamedTuple):
     starts_live: bool  # no start state is terminal
     cdf_rows: NDArray[np.float64]  # (rows, K)
     cdf_cols: list[NDArray[np.float64]] | None  # K = 2: the cdf's first column
-    buckets: tuple | None  # K > 2: see _buckets
+    buckets: tuple[int, NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]] | None  # K > 2
     next_flat: NDArray[np.int64]
     rew_flat: NDArray[np.float64]
     prob_flat: NDArray[np.float64]
@@ -596,7 +596,7 @@ class TabularVectorEnv(_BatchedEnv):
         self._base_flat, self._term_flat, self._ends = st.base_flat, st.term_flat, st.ends
         self._row_k = st.row_k
         self._reset_base = np.array(-1 if st.reset_row is None else st.reset_row)
-        bins = int(self._buckets[0]) if self._buckets is not None else 0
+        bins = self._buckets[0] if self._buckets is not None else 0
         self._setup(
             single, num_envs, max_episode_steps, autoreset_mode, lambda g, k: g.random(k), bins=bins
         )

@@ -309,3 +309,30 @@ def test_the_summary_counts_runs_optimal_on_their_own_play():
     assert row["steps_to_optimal_on_policy_median"] == 0
     # the IQM of 0, 0, 10, inf, inf is the mean of 0, 10, inf
     assert row["steps_to_optimal_on_policy_iqm"] == np.inf
+
+
+@pytest.mark.parametrize("env_id", ["RLBasics/TicTacToe-v0", "RLBasics/RobotRoom-v0"])
+def test_the_verdict_on_its_own_play_against_the_truth(env_id):
+    """Judged by the truth itself: a learner that does nothing (constant Q: the uniform
+    policy) is never optimal on its own play, Q* always is, and Q* with one reached state's
+    best action demoted below another is not."""
+    import gymnasium as gym
+
+    from baselines.report import _on_policy_since
+    from baselines.truth import Learned, TabularTruth
+    from baselines.truth.core import curve_row
+
+    truth = TabularTruth.from_env(gym.make(env_id))
+
+    def since(Q):
+        return _on_policy_since([curve_row(truth, truth.judge(Learned(Q=Q)), 0)])
+
+    q_star = truth.solution.Q.copy()
+    assert since(np.zeros_like(q_star)) == np.inf
+    assert since(q_star) == 0
+    start = int(np.flatnonzero(truth.model.initial)[0])  # reached by every policy
+    best = np.flatnonzero(truth.model.action_mask[start])
+    near_miss = q_star.copy()
+    worst = best[np.argmin(q_star[start, best])]
+    near_miss[start, q_star[start] == q_star[start, best].max()] = q_star[start, worst] - 1e-9
+    assert since(near_miss) == np.inf

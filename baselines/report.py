@@ -205,13 +205,17 @@ def _on_policy_since(curve: Any) -> float:
         return np.nan
     if any(row.get("policy_agreement_on_policy") is None for row in curve):
         return np.nan
-    since = np.inf
+    from baselines.truth.core import optimal_since
+
+    flags = []
     for row in curve:
         scores = [row.get("normalized_score"), row.get("normalized_score_stochastic")]
         scores = [x for x in scores if x is not None]
-        ok = row["policy_agreement_on_policy"] == 1.0 and bool(scores) and min(scores) >= 0.99
-        since = (row["timesteps"] if since == np.inf else since) if ok else np.inf
-    return float(since)
+        flags.append(
+            row["policy_agreement_on_policy"] == 1.0 and bool(scores) and min(scores) >= 0.99
+        )
+    since = optimal_since([row["timesteps"] for row in curve], flags)
+    return np.inf if since is None else float(since)
 
 
 def run_groups(frame: pd.DataFrame) -> Iterator[tuple[tuple[str, str, str], pd.DataFrame]]:
